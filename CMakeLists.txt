@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(bisector VERSION 0.1.0 LANGUAGES C CXX)
+
+# bisector: live human-object interaction recognition with the Interaction Bisector Surface.
+# One library target per folder (config, drivers, replay, pipeline, recognizer), the
+# `bisector` binary in apps/, Catch2 tests in tests/, benchmarks in bench/, fuzzers in fuzz/.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(BISECTOR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BISECTOR_TESTS "Build the Catch2 tests" ON)
+option(BISECTOR_BENCH "Build the benchmarks" ON)
+option(BISECTOR_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(BisectorDeps)
+include(BisectorTargets)
+
+# Where the bundled configuration (rig, pipeline, object meshes) lives, for defaults.
+set(BISECTOR_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
+
+add_subdirectory(config)
+add_subdirectory(drivers)
+add_subdirectory(replay)
+add_subdirectory(pipeline)
+add_subdirectory(recognizer)
+add_subdirectory(apps)
+if(BISECTOR_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(BISECTOR_BENCH AND benchmark_FOUND)
+  add_subdirectory(bench)
+endif()
+if(BISECTOR_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+message(STATUS "bisector options:")
+foreach(opt BISECTOR_SANITIZE BISECTOR_TESTS BISECTOR_BENCH BISECTOR_FUZZ
+            BISECTOR_WITH_LIBUSB BISECTOR_WITH_SOCKETCAN BISECTOR_WITH_UMOCKDEV)
+  message(STATUS "  ${opt} = ${${opt}}")
+endforeach()

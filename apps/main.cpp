@@ -1,0 +1,35 @@
+// The `bisector` command line: one binary, one subcommand per task, each a thin layer over
+// the libraries.
+#include "commands.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
+#include <iostream>
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "bisector: live human-object interaction recognition with the Interaction Bisector "
+      "Surface (Zhao, Choi, Komura).\n"
+      "Reads six-DoF magnetic trackers (14 body sensors, 2 on the object) or replays recorded "
+      "sessions, computes the IBS feature of every frame, and recognises interactions "
+      "(pick up, put down, hold/manipulate, step over) against a database of labelled clips.",
+      "bisector"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Print help for every subcommand");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
+      ->capture_default_str();
+  app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(log_level)); });
+
+  // Subcommand table (order = --help order). Each register_* is in apps/cmd_<name>.cpp.
+  using namespace bisector::apps;
+  // @@register-table@@
+  try {
+    CLI11_PARSE(app, argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "bisector: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

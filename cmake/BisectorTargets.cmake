@@ -1,0 +1,25 @@
+# Shared compile options and the helper that makes one library per source folder.
+add_library(bisector_options INTERFACE)
+target_compile_options(bisector_options INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wno-unused-parameter>)
+if(BISECTOR_SANITIZE)
+  target_compile_options(bisector_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(bisector_options INTERFACE -fsanitize=address,undefined)
+endif()
+target_link_libraries(bisector_options INTERFACE Threads::Threads)
+
+# bisector_folder_library(NAME DEPS...): a static library from NAME/src/*.cpp with public
+# headers in NAME/include, aliased bisector::NAME.
+function(bisector_folder_library name)
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  if(NOT srcs)  # a folder whose sources are not written yet still makes a (empty) library
+    set(srcs ${CMAKE_BINARY_DIR}/bisector_empty.cpp)
+    file(WRITE ${srcs} "// intentionally empty\n")
+  endif()
+  add_library(bisector_${name} STATIC ${srcs})
+  add_library(bisector::${name} ALIAS bisector_${name})
+  target_include_directories(bisector_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                              PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(bisector_${name} PUBLIC ${ARGN} PRIVATE bisector_options)
+  set_target_properties(bisector_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()

@@ -1,0 +1,8 @@
+bisector_folder_library(drivers bisector::config Boost::headers)
+if(BISECTOR_WITH_LIBUSB)
+  target_link_libraries(bisector_drivers PUBLIC PkgConfig::LIBUSB)
+  target_compile_definitions(bisector_drivers PUBLIC BISECTOR_WITH_LIBUSB=1)
+endif()
+if(BISECTOR_WITH_SOCKETCAN)
+  target_compile_definitions(bisector_drivers PUBLIC BISECTOR_WITH_SOCKETCAN=1)
+endif()

@@ -1,0 +1,9 @@
+# Each fuzz/fuzz_*.cpp is a libFuzzer target (configure with CXX=clang++ -DBISECTOR_FUZZ=ON).
+file(GLOB fsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(f ${fsrcs})
+  get_filename_component(base ${f} NAME_WE)
+  add_executable(${base} ${f})
+  target_compile_options(${base} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${base} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${base} PRIVATE bisector::recognizer)
+endforeach()

@@ -1,0 +1,71 @@
+// The per-frame interaction feature of the paper (§3.3-3.4): the multi-resolution vectors V^r,
+// the PFH of the IBS, and the frame distance d = w1 d_multi + w2 d_PFH (eq. 4, 5).
+#pragma once
+
+#include <bisector/pipeline_config.h>
+#include <bisector/rig.h>
+#include <bisector/sample.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace bisector::pipeline {
+
+/// Region counts of the five levels of the body hierarchy (upper/lower, 6 parts, 14 bones,
+/// 28 front/back halves, 38 with upper arms, thighs and torso also split along their axis).
+inline constexpr std::array<int, 5> kLevelSizes = {2, 6, 14, 28, 38};
+inline constexpr int kLevelCount = 5;
+inline constexpr int kPfhBins = 125;
+
+/// What the IBS of one frame looked like (for logs, sanity checks and the benchmark).
+struct IbsSummary {
+  int body_sites = 0;     ///< body samples given to qhull (after culling)
+  int culled_sites = 0;   ///< body samples left out by culling
+  int object_sites = 0;
+  int shell_sites = 0;
+  int ridges = 0;         ///< body-object ridges kept
+  double area = 0.0;      ///< m^2, total IBS area
+  double weight = 0.0;    ///< sum of ridge weights before normalisation
+};
+
+/// The feature of one frame. `valid` is false when no feature could be computed (invalid
+/// bones, no object, NaN pose, empty IBS); `invalid_reason` then says why.
+struct FrameFeature {
+  bool valid = false;
+  std::string invalid_reason;
+  double time = 0.0;
+  uint64_t frame_no = 0;
+  std::array<std::vector<float>, kLevelCount> V;  ///< V[r] has kLevelSizes[r] entries
+  std::array<float, kPfhBins> pfh{};              ///< sums to 1 when valid
+  IbsSummary ibs;
+};
+
+/// d_multi (eq. 4): sum over the first cfg.levels levels of (1/2)^r * (1/n_r) * ||V^r - V'^r||_1.
+double d_multi(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg);
+/// d_PFH: L1 distance of the two histograms divided by the 125 bins.
+double d_pfh(const FrameFeature& a, const FrameFeature& b);
+/// d (eq. 5) = w1 * d_multi + w2 * d_PFH.
+double frame_distance(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg);
+
+/// Turns RigFrames into FrameFeatures for one rig (body sizes) and its object mesh.
+/// Construction samples the body and the object once (throws BisectorError if the mesh
+/// cannot be loaded); compute() is const and safe to call from several threads at once.
+class FeatureEngine {
+ public:
+  FeatureEngine(const RigConfig& rig, const PipelineConfig& cfg);
+  ~FeatureEngine();
+  FeatureEngine(FeatureEngine&&) noexcept;
+  FeatureEngine& operator=(FeatureEngine&&) noexcept;
+
+  FrameFeature compute(const RigFrame& frame) const;
+  const PipelineConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace bisector::pipeline

@@ -1,0 +1,254 @@
+// The session writer (chunked, one write(2) per record batch, periodic fdatasync) and the
+// annotation appender.
+#include <bisector/replay/session.h>
+
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <set>
+
+#include "session_codec.h"
+
+namespace bisector::replay {
+namespace {
+
+// Writes all of `bytes` at the end of `fd`. One write(2) normally; it loops only on a partial
+// write (disk full, signal), which leaves at worst a truncated last record for the reader.
+Status write_all(int fd, std::string_view bytes, const std::string& path, uint64_t offset) {
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t r = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return Error{std::string("write failed: ") + std::strerror(errno), path, offset + done, {}};
+    }
+    done += size_t(r);
+  }
+  return {};
+}
+
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+struct SessionWriter::Impl {
+  std::string path;
+  SessionWriterOptions opts;
+  int fd = -1;
+  std::string out;  // reused encode buffer: one write per flush
+  std::vector<SensorSample> pending;
+  uint64_t bytes = 0;
+  uint64_t samples_in = 0;
+  uint64_t samples_out = 0;
+  uint32_t next_id = 1;
+  double last_sync = 0.0;
+  bool dirty = false;  // written since the last fdatasync
+
+  void emit() {
+    if (out.empty()) return;
+    if (fd < 0) throw BisectorError(Error{"session writer is closed", path, bytes, {}});
+    const Status st = write_all(fd, out, path, bytes);
+    if (!st.ok()) throw BisectorError(st.error());
+    bytes += out.size();
+    out.clear();
+    dirty = true;
+    if (opts.sync_interval > 0.0) {
+      const double now = wall_seconds();
+      if (now - last_sync >= opts.sync_interval) sync(now);
+    }
+  }
+  void sync(double now) {
+    if (fd >= 0 && dirty && ::fdatasync(fd) != 0)
+      spdlog::warn("{}: fdatasync failed: {}", path, std::strerror(errno));
+    dirty = false;
+    last_sync = now;
+  }
+  // Encodes the pending samples as one chunk record into `out` (not yet written).
+  void stage_chunk() {
+    if (pending.empty()) return;
+    codec::append_samples_record(out, pending);
+    samples_out += pending.size();
+    pending.clear();
+  }
+};
+
+SessionWriter::SessionWriter(const std::string& path, const SessionMetadata& meta,
+                             const RigConfig& rig, double flush_interval)
+    : SessionWriter(path, meta, rig, SessionWriterOptions{flush_interval, 1.0, 65536}) {}
+
+SessionWriter::SessionWriter(const std::string& path, const SessionMetadata& meta,
+                             const RigConfig& rig, const SessionWriterOptions& opts)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->opts = opts;
+  impl_->opts.max_chunk_samples = std::clamp<size_t>(opts.max_chunk_samples, 1, 65536);
+  impl_->fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (impl_->fd < 0)
+    throw BisectorError(
+        Error{std::string("cannot create session file: ") + std::strerror(errno), path, {}, {}});
+  impl_->out = codec::encode_file_header(meta, rig);
+  impl_->emit();
+  impl_->sync(wall_seconds());  // the header is what makes the file readable at all
+  impl_->pending.reserve(4096);
+}
+
+SessionWriter::~SessionWriter() {
+  try {
+    close();
+  } catch (const std::exception& e) {
+    spdlog::error("closing session: {}", e.what());
+  }
+}
+
+void SessionWriter::write(const SensorSample& s) {
+  Impl& m = *impl_;
+  // Cut before the sample that would make the chunk span flush_interval: chunks then start
+  // on a device-frame boundary (samples of one frame share host_time) and hold 0.1 s.
+  if (!m.pending.empty() &&
+      (std::abs(s.host_time - m.pending.front().host_time) >= m.opts.flush_interval ||
+       m.pending.size() >= m.opts.max_chunk_samples)) {
+    m.stage_chunk();
+    m.emit();
+  }
+  m.pending.push_back(s);
+  ++m.samples_in;
+}
+
+void SessionWriter::write(const std::vector<SensorSample>& samples) {
+  for (const SensorSample& s : samples) write(s);
+}
+
+void SessionWriter::write_event(const drivers::SourceEvent& e) {
+  // The pending samples go first so that file order stays arrival order; one write for both.
+  impl_->stage_chunk();
+  codec::append_event_record(impl_->out, e);
+  impl_->emit();
+}
+
+uint32_t SessionWriter::annotate(const Annotation& a) {
+  Annotation copy = a;
+  copy.id = impl_->next_id++;
+  impl_->stage_chunk();
+  codec::append_annotation_record(impl_->out, copy);
+  impl_->emit();
+  return copy.id;
+}
+
+void SessionWriter::flush() {
+  impl_->stage_chunk();
+  impl_->emit();
+}
+
+void SessionWriter::close() {
+  Impl& m = *impl_;
+  if (m.fd < 0) return;
+  m.stage_chunk();
+  m.emit();
+  m.sync(wall_seconds());
+  const int fd = m.fd;
+  m.fd = -1;
+  if (::close(fd) != 0)
+    throw BisectorError(
+        Error{std::string("close failed: ") + std::strerror(errno), m.path, m.bytes, {}});
+}
+
+uint64_t SessionWriter::bytes_written() const { return impl_->bytes; }
+uint64_t SessionWriter::samples_written() const { return impl_->samples_in; }
+uint64_t SessionWriter::samples_flushed() const { return impl_->samples_out; }
+const std::string& SessionWriter::path() const { return impl_->path; }
+
+namespace {
+
+// What appending needs to know about a file: it must be intact to its end.
+struct AppendState {
+  uint32_t max_id = 0;
+  std::set<uint32_t> live;
+  uint64_t end = 0;
+};
+
+Result<AppendState> scan_for_append(const std::string& path) {
+  auto opened = SessionReader::open(path);
+  if (!opened.ok()) return opened.error();
+  SessionReader& r = *opened.value();
+  AppendState st;
+  SessionRecord rec;
+  while (r.next(rec, /*decode_samples=*/false)) {
+    if (rec.kind == SessionRecord::Kind::annotation_add) {
+      st.max_id = std::max(st.max_id, rec.annotation.id);
+      st.live.insert(rec.annotation.id);
+    } else if (rec.kind == SessionRecord::Kind::annotation_remove) {
+      st.live.erase(rec.removed_id);
+    }
+  }
+  if (r.damage())
+    return Error{"refusing to modify a damaged session (" + r.damage()->reason +
+                     "); salvage it first, e.g. `bisector record --source replay:FILE?factor=0 "
+                     "-o NEW` copies the readable part",
+                 path, r.damage()->offset, {}};
+  st.end = r.offset();
+  return st;
+}
+
+Status append_record_bytes(const std::string& path, const std::string& bytes, uint64_t end) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0)
+    return Error{std::string("cannot open for appending: ") + std::strerror(errno), path, {}, {}};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || uint64_t(st.st_size) != end) {
+    ::close(fd);
+    return Error{"the session changed while it was being annotated (is it still recording?)",
+                 path, end, {}};
+  }
+  Status w = write_all(fd, bytes, path, end);
+  if (w.ok() && ::fdatasync(fd) != 0)
+    w = Error{std::string("fdatasync failed: ") + std::strerror(errno), path, end, {}};
+  if (::close(fd) != 0 && w.ok())
+    w = Error{std::string("close failed: ") + std::strerror(errno), path, end, {}};
+  return w;
+}
+
+}  // namespace
+
+Result<uint32_t> append_annotation(const std::string& path, const Annotation& a) {
+  if (!std::isfinite(a.start) || !std::isfinite(a.end) || a.end < a.start)
+    return Error{"annotation needs finite times with start <= end (got " +
+                     std::to_string(a.start) + ".." + std::to_string(a.end) + ")",
+                 path, {}, {}};
+  if (a.label.empty()) return Error{"annotation needs a class label", path, {}, {}};
+  auto st = scan_for_append(path);
+  if (!st.ok()) return st.error();
+  Annotation copy = a;
+  copy.id = st->max_id + 1;  // ids are never reused, even after a removal
+  std::string bytes;
+  codec::append_annotation_record(bytes, copy);
+  const Status w = append_record_bytes(path, bytes, st->end);
+  if (!w.ok()) return w.error();
+  return copy.id;
+}
+
+Status remove_annotation(const std::string& path, uint32_t id) {
+  auto st = scan_for_append(path);
+  if (!st.ok()) return st.error();
+  if (!st->live.count(id)) {
+    std::string ids;
+    for (uint32_t i : st->live) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
+    return Error{"no annotation " + std::to_string(id) + " in the session (live ids: " +
+                     (ids.empty() ? "none" : ids) + ")",
+                 path, {}, {}};
+  }
+  std::string bytes;
+  codec::append_removal_record(bytes, id);
+  return append_record_bytes(path, bytes, st->end);
+}
+
+}  // namespace bisector::replay

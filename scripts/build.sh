@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Configures and builds bisector. Usage: scripts/build.sh [BUILD_DIR] [extra cmake args...]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+dir=${1:-$root/build}
+shift || true
+gen=()
+command -v ninja >/dev/null && gen=(-G Ninja)
+if [ ! -f "$dir/CMakeCache.txt" ]; then
+  cmake -S "$root" -B "$dir" "${gen[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@"
+else
+  cmake -S "$root" -B "$dir" "$@" >/dev/null
+fi
+cmake --build "$dir" -j "$(nproc)"

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Installs every build, test and tool dependency of bisector from Debian 12's packages.
+# Called by the README's first command and by .ci/run. Safe to run again.
+set -euo pipefail
+PKGS=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libqhull-dev libusb-1.0-0-dev libboost-dev catch2
+  libtomlplusplus-dev libcli11-dev libspdlog-dev libsqlite3-dev sqlite3
+  libassimp-dev libnanoflann-dev libcairo2-dev libbenchmark-dev
+  umockdev libumockdev-dev can-utils clang libclang-rt-14-dev
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

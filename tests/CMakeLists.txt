@@ -1,0 +1,33 @@
+# One test executable per tests/<folder>/test_*.cpp, each registered with ctest through
+# catch_discover_tests. A folder may add an extra.cmake for special link needs.
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+add_library(bisector_catch_main OBJECT catch_main.cpp)
+target_link_libraries(bisector_catch_main PUBLIC Catch2::Catch2)
+
+set(BISECTOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
+function(bisector_add_test src)
+  get_filename_component(dir ${src} DIRECTORY)
+  get_filename_component(folder ${dir} NAME)
+  get_filename_component(base ${src} NAME_WE)
+  set(tgt ${folder}_${base})
+  add_executable(${tgt} ${src} $<TARGET_OBJECTS:bisector_catch_main>)
+  target_link_libraries(${tgt} PRIVATE bisector::recognizer Catch2::Catch2 bisector_options)
+  target_compile_definitions(${tgt} PRIVATE
+    BISECTOR_SHARED_DATA="${BISECTOR_SHARED_DATA}"
+    BISECTOR_BINARY="$<TARGET_FILE:bisector>"
+    BISECTOR_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  add_dependencies(${tgt} bisector)
+  catch_discover_tests(${tgt} TEST_PREFIX "${folder}/" PROPERTIES LABELS ${folder} DISCOVERY_TIMEOUT 60)
+  set(BISECTOR_LAST_TEST ${tgt} PARENT_SCOPE)
+endfunction()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+foreach(folder config drivers replay pipeline recognizer apps integration)
+  file(GLOB tsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  foreach(t ${tsrcs})
+    bisector_add_test(${t})
+  endforeach()
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/extra.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${folder}/extra.cmake)
+  endif()
+endforeach()

@@ -1,0 +1,39 @@
+// The pipeline config: defaults are the paper's, and bad values are named by key.
+#include <bisector/pipeline_config.h>
+
+#include <catch2/catch.hpp>
+
+using namespace bisector;
+
+TEST_CASE("bundled pipeline config has the paper's constants") {
+  PipelineConfig c = default_pipeline_config();
+  CHECK(c.feature.distance_exponent == 20.0);
+  CHECK(c.feature.angle_limit_deg == 45.0);
+  CHECK(c.feature.levels == 4);
+  CHECK(c.feature.w1 == 0.05);
+  CHECK(c.feature.w2 == 0.95);
+  CHECK(c.keyframes.threshold == 0.15);
+}
+
+TEST_CASE("pipeline config errors name the key") {
+  auto bad_key = parse_pipeline_config("[feature]\nw3 = 1.0\n", "p.toml");
+  REQUIRE_FALSE(bad_key.ok());
+  CHECK(bad_key.error().to_string().find("feature.w3") != std::string::npos);
+  CHECK(bad_key.error().line == 2u);
+
+  auto bad_range = parse_pipeline_config("[feature]\nlevels = 9\n", "p.toml");
+  REQUIRE_FALSE(bad_range.ok());
+  CHECK(bad_range.error().message.find("feature.levels") != std::string::npos);
+
+  auto bad_type = parse_pipeline_config("[live]\nqueue_frames = \"many\"\n", "p.toml");
+  REQUIRE_FALSE(bad_type.ok());
+  CHECK(bad_type.error().message.find("live.queue_frames") != std::string::npos);
+
+  auto bad_choice = parse_pipeline_config("[feature]\nnormalisation = \"l7\"\n", "p.toml");
+  REQUIRE_FALSE(bad_choice.ok());
+
+  auto ok = parse_pipeline_config("[ibs]\ncull = false\n[keyframes]\nthreshold = 0.2\n", "p.toml");
+  REQUIRE(ok.ok());
+  CHECK_FALSE(ok->ibs.cull);
+  CHECK(ok->keyframes.threshold == 0.2);
+}
