@@ -24,6 +24,22 @@ int main(int argc, char** argv) {
 
   // Subcommand table (order = --help order). Each register_* is in apps/cmd_<name>.cpp.
   using namespace bisector::apps;
+  register_demo(app);
+  register_live(app);
+  register_eval_online(app);
+  register_record(app);
+  register_info(app);
+  register_export(app);
+  register_annotate(app);
+  register_index(app);
+  register_query(app);
+  register_eval(app);
+  register_db(app);
+  register_import(app);
+  register_synth(app);
+  register_render(app);
+  register_calibrate(app);
+  register_ibs(app);
   // @@register-table@@
   try {
     CLI11_PARSE(app, argc, argv);

@@ -11,4 +11,5 @@ if [ ! -f "$dir/CMakeCache.txt" ]; then
 else
   cmake -S "$root" -B "$dir" "$@" >/dev/null
 fi
-cmake --build "$dir" -j "$(nproc)"
+# BUILD_TARGETS="a b": build only those targets.
+cmake --build "$dir" -j "$(nproc)" ${BUILD_TARGETS:+--target $BUILD_TARGETS}

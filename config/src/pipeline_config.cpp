@@ -30,7 +30,10 @@ void read_section(const toml::table& root, const std::string& name, const std::v
   if (!n) return;
   const toml::table* t = n->as_table();
   if (!t) throw key_error(source, name, "expected a table", n);
-  for (auto&& [k, v] : *t) {
+  for (auto&& kv : *t) {
+    // Plain references, not structured bindings: lambdas below capture them (clang 14).
+    const toml::key& k = kv.first;
+    const toml::node& v = kv.second;
     const std::string key(k.str());
     const std::string path = name + "." + key;
     const Field* f = nullptr;

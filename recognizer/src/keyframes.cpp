@@ -41,8 +41,8 @@ KeyframeResult select_keyframes(int count, const std::vector<bool>& valid,
   // nearest[k]: distance from frame k to its nearest key-frame, updated per insertion.
   std::vector<double> nearest(n);
   for (int k = 0; k < n; ++k)
-    nearest[k] = chosen[k] ? 0.0
-                           : std::min(dist(frames[k], frames[bi]), dist(frames[k], frames[bj]));
+    nearest[k] =
+        chosen[k] ? 0.0 : std::min(dist(frames[k], frames[bi]), dist(frames[k], frames[bj]));
   for (;;) {
     int far = -1;
     double far_d = -1.0;

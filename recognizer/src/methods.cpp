@@ -29,8 +29,7 @@ std::unique_ptr<FeatureMethod> make_method(std::string_view name, const Pipeline
   if (auto m = detail::make_baseline_method(name, cfg)) return m;
   std::string known;
   for (const auto& n : method_names()) known += (known.empty() ? "" : ", ") + n;
-  throw BisectorError("unknown feature method '" + std::string(name) + "' (known: " + known +
-                      ")");
+  throw BisectorError("unknown feature method '" + std::string(name) + "' (known: " + known + ")");
 }
 
 std::vector<std::string> parse_method_list(const std::string& list) {

@@ -21,10 +21,18 @@ class BaselineMethod final : public FeatureMethod {
  public:
   BaselineMethod(std::string name, Kind kind) : name_(std::move(name)), kind_(kind) {
     switch (kind_) {
-      case Kind::pos: dim_ = 3 * kJointCount; break;
-      case Kind::rela_coor: dim_ = 3 * kPoints; break;
-      case Kind::rela_dis: dim_ = kPoints * (kPoints - 1) / 2; break;
-      case Kind::rela_trans: dim_ = 12 * kFrames * (kFrames - 1) / 2; break;
+      case Kind::pos:
+        dim_ = 3 * kJointCount;
+        break;
+      case Kind::rela_coor:
+        dim_ = 3 * kPoints;
+        break;
+      case Kind::rela_dis:
+        dim_ = kPoints * (kPoints - 1) / 2;
+        break;
+      case Kind::rela_trans:
+        dim_ = 12 * kFrames * (kFrames - 1) / 2;
+        break;
     }
   }
   std::string name() const override { return name_; }
@@ -98,13 +106,15 @@ class BaselineMethod final : public FeatureMethod {
         }
         return s;
       }
-      case Kind::rela_coor: return std::sqrt(squared(a, b));
+      case Kind::rela_coor:
+        return std::sqrt(squared(a, b));
       case Kind::rela_dis: {
         double s = 0.0;
         for (int k = 0; k < dim_; ++k) s += std::fabs(a[k] - b[k]);
         return s;
       }
-      case Kind::rela_trans: return squared(a, b);
+      case Kind::rela_trans:
+        return squared(a, b);
     }
     return 0.0;
   }
@@ -133,9 +143,7 @@ class BaselineMethod final : public FeatureMethod {
     }
     return 0.0;
   }
-  double keyframe_distance(const float* a, const float* b) const override {
-    return distance(a, b);
-  }
+  double keyframe_distance(const float* a, const float* b) const override { return distance(a, b); }
   ThresholdMode keyframe_mode() const override { return ThresholdMode::relative; }
   double keyframe_threshold() const override { return kRelativeKeyframeThreshold; }
 
@@ -155,13 +163,11 @@ class BaselineMethod final : public FeatureMethod {
 
 }  // namespace
 
-std::unique_ptr<FeatureMethod> make_baseline_method(std::string_view name,
-                                                    const PipelineConfig&) {
+std::unique_ptr<FeatureMethod> make_baseline_method(std::string_view name, const PipelineConfig&) {
   if (name == "pos") return std::make_unique<BaselineMethod>("pos", Kind::pos);
   if (name == "rela_coor") return std::make_unique<BaselineMethod>("rela_coor", Kind::rela_coor);
   if (name == "rela_dis") return std::make_unique<BaselineMethod>("rela_dis", Kind::rela_dis);
-  if (name == "rela_trans")
-    return std::make_unique<BaselineMethod>("rela_trans", Kind::rela_trans);
+  if (name == "rela_trans") return std::make_unique<BaselineMethod>("rela_trans", Kind::rela_trans);
   return nullptr;
 }
 

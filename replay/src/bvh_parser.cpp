@@ -117,7 +117,9 @@ class Parser {
   }
 
  private:
-  Error err(uint64_t line, std::string msg) const { return Error{std::move(msg), source_, {}, line}; }
+  Error err(uint64_t line, std::string msg) const {
+    return Error{std::move(msg), source_, {}, line};
+  }
 
   std::optional<Error> expect(std::string_view what) {
     const Token t = lex_.next();
@@ -220,7 +222,8 @@ class Parser {
         clip_.skeleton.channel_count += static_cast<int>(count);
       } else if (t.text == "JOINT" || t.text == "End") {
         if (j.end_site) return err(t.line, "an End Site has no children");
-        if (!top.seen_offset) return err(t.line, "'" + j.name + "' has no OFFSET before " + quoted(t.text));
+        if (!top.seen_offset)
+          return err(t.line, "'" + j.name + "' has no OFFSET before " + quoted(t.text));
         if (auto e = open(top.index, t.text == "End", t.line)) return e;
       } else if (t.text == "}") {
         if (!top.seen_offset) return err(t.line, "'" + j.name + "' has no OFFSET");
@@ -279,8 +282,7 @@ class Parser {
         if (first_blank == 0) first_blank = this_line;
         continue;
       }
-      if (first_blank != 0)
-        return err(first_blank, "blank line inside the motion data");
+      if (first_blank != 0) return err(first_blank, "blank line inside the motion data");
       if (got == frames)
         return err(this_line, "more motion lines than 'Frames: " + std::to_string(frames) +
                                   "' (line " + std::to_string(frames_line) + ")");
@@ -292,24 +294,22 @@ class Parser {
         double v;
         if (!parse_number(tok, v))
           return err(this_line, "frame " + std::to_string(got) + ": value " +
-                                    std::to_string(values + 1) + " is not a number: " +
-                                    quoted(tok));
+                                    std::to_string(values + 1) +
+                                    " is not a number: " + quoted(tok));
         if (values < n) clip_.motion.push_back(v);
         ++values;
         i = j;
         skip_ws();
       }
       if (values != n)
-        return err(this_line, "frame " + std::to_string(got) + " has " +
-                                  std::to_string(values) + " values, the hierarchy has " +
-                                  std::to_string(n) + " channels");
+        return err(this_line, "frame " + std::to_string(got) + " has " + std::to_string(values) +
+                                  " values, the hierarchy has " + std::to_string(n) + " channels");
       ++got;
     }
     if (got != frames)
-      return err(first_blank ? first_blank : line, "file ends after " + std::to_string(got) +
-                                                       " motion lines, 'Frames:' (line " +
-                                                       std::to_string(frames_line) + ") says " +
-                                                       std::to_string(frames));
+      return err(first_blank ? first_blank : line,
+                 "file ends after " + std::to_string(got) + " motion lines, 'Frames:' (line " +
+                     std::to_string(frames_line) + ") says " + std::to_string(frames));
     clip_.frame_count = static_cast<int>(frames);
     return std::nullopt;
   }
@@ -354,9 +354,15 @@ Pose bvh_local_pose(const BvhJoint& j, std::span<const double> values) {
   for (size_t k = 0; k < j.channels.size(); ++k) {
     const double v = values[j.first_channel + k];
     switch (j.channels[k]) {
-      case BvhChannel::x_position: p.position.x() += v; break;
-      case BvhChannel::y_position: p.position.y() += v; break;
-      case BvhChannel::z_position: p.position.z() += v; break;
+      case BvhChannel::x_position:
+        p.position.x() += v;
+        break;
+      case BvhChannel::y_position:
+        p.position.y() += v;
+        break;
+      case BvhChannel::z_position:
+        p.position.z() += v;
+        break;
       case BvhChannel::x_rotation:
         p.orientation *= Eigen::Quaterniond(Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitX()));
         break;

@@ -182,6 +182,19 @@ std::optional<uint32_t> sample_count(std::string_view payload, std::string& why)
   return n;
 }
 
+std::optional<uint32_t> validate_samples(std::string_view payload, std::string& why) {
+  const auto n = sample_count(payload, why);
+  if (!n) return n;
+  const char* p = payload.data() + 4;
+  for (uint32_t i = 0; i < *n; ++i, p += kSampleSize)
+    if (uint8_t(p[2]) > kMaxStatus) {
+      why = "sample " + std::to_string(i) + " of the chunk has unknown status " +
+            std::to_string(uint8_t(p[2]));
+      return std::nullopt;
+    }
+  return n;
+}
+
 bool decode_samples(std::string_view payload, std::vector<SensorSample>& out, std::string& why) {
   const auto n = sample_count(payload, why);
   if (!n) return false;

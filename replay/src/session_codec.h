@@ -139,8 +139,10 @@ void append_event_record(std::string& out, const drivers::SourceEvent& e);
 
 /// Payload decoders: nullopt/false means the payload is malformed (`why` says how).
 bool decode_samples(std::string_view payload, std::vector<SensorSample>& out, std::string& why);
-/// Validates a sample payload's count against its length without decoding; returns the count.
+/// Checks a sample payload's count against its length; returns the count.
 std::optional<uint32_t> sample_count(std::string_view payload, std::string& why);
+/// Everything decode_samples() checks (count, status values) without decoding.
+std::optional<uint32_t> validate_samples(std::string_view payload, std::string& why);
 bool decode_annotation(std::string_view payload, Annotation& a, std::string& why);
 bool decode_removal(std::string_view payload, uint32_t& id, std::string& why);
 bool decode_event(std::string_view payload, drivers::SourceEvent& e, std::string& why);

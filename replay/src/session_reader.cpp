@@ -76,7 +76,9 @@ struct SessionReader::Impl {
     return buf;
   }
 
-  Error error(std::string msg, uint64_t offset) const { return Error{std::move(msg), path, offset, {}}; }
+  Error error(std::string msg, uint64_t offset) const {
+    return Error{std::move(msg), path, offset, {}};
+  }
 
   std::optional<Error> read_header() {
     const std::string_view pre = fetch(0, codec::kPreambleSize + codec::kHeaderRecordHead);
@@ -102,8 +104,7 @@ struct SessionReader::Impl {
                    8);
     if (flags != 0) return error("unknown header flags " + std::to_string(flags), 10);
     if (len > codec::kMaxHeaderPayload)
-      return error("header length " + std::to_string(len) + " is implausible (corrupt header)",
-                   12);
+      return error("header length " + std::to_string(len) + " is implausible (corrupt header)", 12);
     const uint64_t payload_at = codec::kPreambleSize + codec::kHeaderRecordHead;
     const std::string_view payload = fetch(payload_at, len);
     if (payload.size() < len)
@@ -153,8 +154,8 @@ struct SessionReader::Impl {
       uint32_t tag = 0, len = 0, crc = 0;
       d.u32(tag) && d.u32(len) && d.u32(crc);
       const bool known = is_known_tag(tag);
-      const std::string what = (known ? "" : "unknown ") + std::string("record ") +
-                               codec::tag_text(tag);
+      const std::string what =
+          (known ? "" : "unknown ") + std::string("record ") + codec::tag_text(tag);
       if (len > codec::kMaxRecordPayload)
         return set_damage(what + " claims " + std::to_string(len) +
                           " payload bytes, more than the 64 MiB limit (corrupt length)");
@@ -176,7 +177,7 @@ struct SessionReader::Impl {
         else if (decode)
           good = codec::decode_samples(payload, rec.samples, why);
         else
-          good = codec::sample_count(payload, why).has_value();
+          good = codec::validate_samples(payload, why).has_value();
       } else if (tag == codec::kTagAnnotationAdd) {
         rec.kind = SessionRecord::Kind::annotation_add;
         rec.annotation = {};
@@ -250,7 +251,7 @@ struct SessionReaderAccess {
     s.metadata = r.header().metadata;
     s.rig = r.header().rig;
     // Reserve from the file size to avoid regrowth copies of large sessions.
-    s.samples.reserve(size_t(std::min<uint64_t>(r.size() / codec::kSampleSize, 1u << 28)));
+    s.samples.reserve(size_t(std::min<uint64_t>(r.size() / codec::kSampleSize, 1u << 22)));
     SessionRecord rec;
     while (impl.next(rec, true, &s.samples)) {
       switch (rec.kind) {
@@ -260,8 +261,7 @@ struct SessionReaderAccess {
           s.annotations.push_back(rec.annotation);
           break;
         case SessionRecord::Kind::annotation_remove:
-          std::erase_if(s.annotations,
-                        [&](const Annotation& a) { return a.id == rec.removed_id; });
+          std::erase_if(s.annotations, [&](const Annotation& a) { return a.id == rec.removed_id; });
           break;
         case SessionRecord::Kind::event:
           s.events.push_back(rec.event);

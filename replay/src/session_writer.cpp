@@ -35,8 +35,7 @@ Status write_all(int fd, std::string_view bytes, const std::string& path, uint64
 }
 
 double wall_seconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace
@@ -98,7 +97,8 @@ SessionWriter::SessionWriter(const std::string& path, const SessionMetadata& met
         Error{std::string("cannot create session file: ") + std::strerror(errno), path, {}, {}});
   impl_->out = codec::encode_file_header(meta, rig);
   impl_->emit();
-  impl_->sync(wall_seconds());  // the header is what makes the file readable at all
+  // The header is what makes the file readable at all: on disk before any sample.
+  if (opts.sync_interval > 0.0) impl_->sync(wall_seconds());
   impl_->pending.reserve(4096);
 }
 
@@ -113,9 +113,10 @@ SessionWriter::~SessionWriter() {
 void SessionWriter::write(const SensorSample& s) {
   Impl& m = *impl_;
   // Cut before the sample that would make the chunk span flush_interval: chunks then start
-  // on a device-frame boundary (samples of one frame share host_time) and hold 0.1 s.
+  // on a device-frame boundary (samples of one frame share host_time) and hold 0.1 s. The
+  // nanosecond slack keeps 24 frames at 240 Hz one chunk despite rounding of the times.
   if (!m.pending.empty() &&
-      (std::abs(s.host_time - m.pending.front().host_time) >= m.opts.flush_interval ||
+      (std::abs(s.host_time - m.pending.front().host_time) >= m.opts.flush_interval - 1e-9 ||
        m.pending.size() >= m.opts.max_chunk_samples)) {
     m.stage_chunk();
     m.emit();
@@ -154,7 +155,7 @@ void SessionWriter::close() {
   if (m.fd < 0) return;
   m.stage_chunk();
   m.emit();
-  m.sync(wall_seconds());
+  if (m.opts.sync_interval > 0.0) m.sync(wall_seconds());
   const int fd = m.fd;
   m.fd = -1;
   if (::close(fd) != 0)
@@ -194,7 +195,9 @@ Result<AppendState> scan_for_append(const std::string& path) {
     return Error{"refusing to modify a damaged session (" + r.damage()->reason +
                      "); salvage it first, e.g. `bisector record --source replay:FILE?factor=0 "
                      "-o NEW` copies the readable part",
-                 path, r.damage()->offset, {}};
+                 path,
+                 r.damage()->offset,
+                 {}};
   st.end = r.offset();
   return st;
 }
@@ -206,8 +209,8 @@ Status append_record_bytes(const std::string& path, const std::string& bytes, ui
   struct stat st {};
   if (::fstat(fd, &st) != 0 || uint64_t(st.st_size) != end) {
     ::close(fd);
-    return Error{"the session changed while it was being annotated (is it still recording?)",
-                 path, end, {}};
+    return Error{
+        "the session changed while it was being annotated (is it still recording?)", path, end, {}};
   }
   Status w = write_all(fd, bytes, path, end);
   if (w.ok() && ::fdatasync(fd) != 0)
@@ -221,9 +224,11 @@ Status append_record_bytes(const std::string& path, const std::string& bytes, ui
 
 Result<uint32_t> append_annotation(const std::string& path, const Annotation& a) {
   if (!std::isfinite(a.start) || !std::isfinite(a.end) || a.end < a.start)
-    return Error{"annotation needs finite times with start <= end (got " +
-                     std::to_string(a.start) + ".." + std::to_string(a.end) + ")",
-                 path, {}, {}};
+    return Error{"annotation needs finite times with start <= end (got " + std::to_string(a.start) +
+                     ".." + std::to_string(a.end) + ")",
+                 path,
+                 {},
+                 {}};
   if (a.label.empty()) return Error{"annotation needs a class label", path, {}, {}};
   auto st = scan_for_append(path);
   if (!st.ok()) return st.error();
@@ -242,9 +247,11 @@ Status remove_annotation(const std::string& path, uint32_t id) {
   if (!st->live.count(id)) {
     std::string ids;
     for (uint32_t i : st->live) ids += (ids.empty() ? "" : ", ") + std::to_string(i);
-    return Error{"no annotation " + std::to_string(id) + " in the session (live ids: " +
-                     (ids.empty() ? "none" : ids) + ")",
-                 path, {}, {}};
+    return Error{"no annotation " + std::to_string(id) +
+                     " in the session (live ids: " + (ids.empty() ? "none" : ids) + ")",
+                 path,
+                 {},
+                 {}};
   }
   std::string bytes;
   codec::append_removal_record(bytes, id);

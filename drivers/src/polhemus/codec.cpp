@@ -124,7 +124,8 @@ bool Codec::dispatch(const RecordHeader& h, const uint8_t* payload, double host_
   if (!data) {
     ++counters_.records;
     seen_family_ = h.family;
-    if (replies) replies->push_back(Reply{h, std::vector<uint8_t>(payload, payload + h.payload_size)});
+    if (replies)
+      replies->push_back(Reply{h, std::vector<uint8_t>(payload, payload + h.payload_size)});
     return true;
   }
   if (h.payload_size != kDataPayloadSize) {
@@ -160,15 +161,15 @@ bool Codec::dispatch(const RecordHeader& h, const uint8_t* payload, double host_
       e.kind = SourceEvent::Kind::dropped_frames;
       e.time = frame_host_;
       e.count = lost;
-      e.message = "device frame counter jumped from " + std::to_string(*last_frame_) +
-                  " to " + std::to_string(frame);
+      e.message = "device frame counter jumped from " + std::to_string(*last_frame_) + " to " +
+                  std::to_string(frame);
       out.events.push_back(std::move(e));
     } else if (last_frame_ && frame < *last_frame_) {
       SourceEvent e;
       e.kind = SourceEvent::Kind::info;
       e.time = frame_host_;
-      e.message = "device frame counter went back from " + std::to_string(*last_frame_) +
-                  " to " + std::to_string(frame) + " (device restarted?)";
+      e.message = "device frame counter went back from " + std::to_string(*last_frame_) + " to " +
+                  std::to_string(frame) + " (device restarted?)";
       out.events.push_back(std::move(e));
     }
     // The device clock restarted (Q0 or a reboot): the old fit no longer applies.
@@ -184,9 +185,9 @@ bool Codec::dispatch(const RecordHeader& h, const uint8_t* payload, double host_
   s.device_time = device_time;
   s.host_time = frame_host_;
   s.position = Eigen::Vector3d(r.position[0], r.position[1], r.position[2]) * opts_.metres_per_unit;
-  s.orientation = Eigen::Quaterniond(r.quaternion[0], r.quaternion[1], r.quaternion[2],
-                                     r.quaternion[3])
-                      .normalized();
+  s.orientation =
+      Eigen::Quaterniond(r.quaternion[0], r.quaternion[1], r.quaternion[2], r.quaternion[3])
+          .normalized();
   if (r.distortion < 0) {
     s.status = SensorStatus::out_of_range;
     s.quality = 0.0f;

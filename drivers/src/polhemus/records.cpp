@@ -33,18 +33,24 @@ float get_f32(const uint8_t* p) {
 
 std::string_view family_name(Family f) {
   switch (f) {
-    case Family::liberty: return "Liberty";
-    case Family::patriot: return "Patriot";
-    case Family::latus: return "Latus";
+    case Family::liberty:
+      return "Liberty";
+    case Family::patriot:
+      return "Patriot";
+    case Family::latus:
+      return "Latus";
   }
   return "unknown";
 }
 
 std::array<uint8_t, 2> family_magic(Family f) {
   switch (f) {
-    case Family::liberty: return {'L', 'Y'};
-    case Family::patriot: return {'P', 'A'};
-    case Family::latus: return {'L', 'U'};
+    case Family::liberty:
+      return {'L', 'Y'};
+    case Family::patriot:
+      return {'P', 'A'};
+    case Family::latus:
+      return {'L', 'U'};
   }
   return {0, 0};
 }
@@ -69,8 +75,8 @@ void append_record(std::vector<uint8_t>& out, const RecordHeader& h,
   out.insert(out.end(), payload.begin(), payload.end());
 }
 
-void append_data_record(std::vector<uint8_t>& out, Family f, uint8_t station,
-                        const DataRecord& r, uint8_t command) {
+void append_data_record(std::vector<uint8_t>& out, Family f, uint8_t station, const DataRecord& r,
+                        uint8_t command) {
   std::vector<uint8_t> p;
   p.reserve(kDataPayloadSize);
   put_u32(p, r.timestamp_ms);
@@ -81,8 +87,7 @@ void append_data_record(std::vector<uint8_t>& out, Family f, uint8_t station,
   append_record(out, RecordHeader{f, station, command, 0, kDataPayloadSize}, p);
 }
 
-void append_station_reply(std::vector<uint8_t>& out, Family f, uint32_t detected,
-                          uint32_t active) {
+void append_station_reply(std::vector<uint8_t>& out, Family f, uint32_t detected, uint32_t active) {
   std::vector<uint8_t> p;
   put_u32(p, detected);
   put_u32(p, active);

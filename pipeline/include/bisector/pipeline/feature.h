@@ -2,6 +2,9 @@
 // the PFH of the IBS, and the frame distance d = w1 d_multi + w2 d_PFH (eq. 4, 5).
 #pragma once
 
+#include <bisector/pipeline/body_model.h>
+#include <bisector/pipeline/ibs.h>
+#include <bisector/pipeline/object_model.h>
 #include <bisector/pipeline_config.h>
 #include <bisector/rig.h>
 #include <bisector/sample.h>
@@ -43,6 +46,35 @@ struct FrameFeature {
   IbsSummary ibs;
 };
 
+/// Wall time of each stage of one compute() (seconds), for the benchmark and logs.
+struct FeatureTimings {
+  double transform = 0.0;   ///< body and object samples to world, scene bounds
+  double cull = 0.0;        ///< nearest-sample bounds, shell sites
+  double qhull = 0.0;       ///< the Delaunay triangulation
+  double ridge_walk = 0.0;  ///< body-object ridges out of it
+  double weights = 0.0;     ///< eq. 1-3 and normalisation
+  double pfh = 0.0;         ///< sampling the IBS and the pair histogram
+  double total = 0.0;
+};
+
+/// Everything behind one frame's feature, for drawing and for checks: the world samples,
+/// the qhull input, the ridges and their weights.
+struct FrameIbs {
+  FrameFeature feature;
+  std::vector<Eigen::Vector3d> body_world;    ///< every body sample (BodyModel order)
+  std::vector<Eigen::Vector3d> object_world;  ///< every object sample
+  IbsSites sites;              ///< what qhull got: kept body, kept object, shell sites
+  std::vector<int> site_sample;  ///< per site: its body or object sample index; -1 shell
+  Ibs ibs;                     ///< ridges; body_site / object_site index `sites`
+  std::vector<double> weights; ///< per ridge: area * w_distance * w_angle
+  double D = 0.0;              ///< half the scene's bounding-box diagonal (eq. 3)
+  Eigen::Vector3d scene_min = Eigen::Vector3d::Zero(), scene_max = Eigen::Vector3d::Zero();
+};
+
+/// The feature of the mirrored scene (left <-> right): V entries moved by
+/// BodyModel::mirror_label, PFH bins moved by f2 -> -f2 (a reflection negates v = dp x u).
+FrameFeature mirror_feature(const FrameFeature& f);
+
 /// d_multi (eq. 4): sum over the first cfg.levels levels of (1/2)^r * (1/n_r) * ||V^r - V'^r||_1.
 double d_multi(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg);
 /// d_PFH: L1 distance of the two histograms divided by the 125 bins.
@@ -53,15 +85,26 @@ double frame_distance(const FrameFeature& a, const FrameFeature& b, const Featur
 /// Turns RigFrames into FrameFeatures for one rig (body sizes) and its object mesh.
 /// Construction samples the body and the object once (throws BisectorError if the mesh
 /// cannot be loaded); compute() is const and safe to call from several threads at once.
+/// The same frame always gives the same feature (sampling and qhull are deterministic).
+/// A rig without an object gives an engine whose features are all invalid ("no object").
 class FeatureEngine {
  public:
   FeatureEngine(const RigConfig& rig, const PipelineConfig& cfg);
+  /// With an object model of the caller's (tests: mirrored or planar objects); null = none.
+  FeatureEngine(const RigConfig& rig, const PipelineConfig& cfg,
+                std::shared_ptr<const ObjectModel> object);
   ~FeatureEngine();
   FeatureEngine(FeatureEngine&&) noexcept;
   FeatureEngine& operator=(FeatureEngine&&) noexcept;
 
   FrameFeature compute(const RigFrame& frame) const;
+  /// The same, filling `timings` (may be null).
+  FrameFeature compute(const RigFrame& frame, FeatureTimings* timings) const;
+  /// The feature with everything behind it (slower: copies the IBS out).
+  FrameIbs analyse(const RigFrame& frame) const;
   const PipelineConfig& config() const;
+  const BodyModel& body() const;
+  const ObjectModel* object() const;  ///< null without an object
 
  private:
   struct Impl;

@@ -28,13 +28,13 @@ std::string_view bvh_channel_name(BvhChannel c);
 /// End Sites are named "<parent>.end" so a mapping can refer to them.
 struct BvhJoint {
   std::string name;
-  int parent = -1;                  ///< index into BvhSkeleton::joints, -1 for a root
+  int parent = -1;  ///< index into BvhSkeleton::joints, -1 for a root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  ///< in the parent's frame, file units
   std::vector<BvhChannel> channels;  ///< in file order (rotation order = this order)
-  int first_channel = 0;            ///< index of the first of them in a motion line
+  int first_channel = 0;             ///< index of the first of them in a motion line
   bool end_site = false;
   std::vector<int> children;
-  uint64_t line = 0;                ///< line of its ROOT/JOINT/End Site keyword
+  uint64_t line = 0;  ///< line of its ROOT/JOINT/End Site keyword
 };
 
 /// The hierarchy. Parents always come before their children in `joints`.
@@ -50,9 +50,9 @@ struct BvhClip {
   std::string source;  ///< file name for messages
   BvhSkeleton skeleton;
   int frame_count = 0;
-  double frame_time = 0.0;  ///< s
+  double frame_time = 0.0;         ///< s
   uint64_t first_motion_line = 0;  ///< line number of frame 0 (frame f is on line this + f)
-  std::vector<double> motion;  ///< frame_count x channel_count, row-major, as in the file
+  std::vector<double> motion;      ///< frame_count x channel_count, row-major, as in the file
 
   std::span<const double> frame(int f) const {
     const auto n = static_cast<size_t>(skeleton.channel_count);

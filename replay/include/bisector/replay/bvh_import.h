@@ -54,8 +54,8 @@ struct BvhImportOptions {
   std::optional<BvhMapping> map;  ///< nullopt: detect_bvh_map
   std::optional<double> scale;    ///< metres per file unit; nullopt: infer from height
   char up = 'y';                  ///< the file's up axis, 'y' or 'z'
-  /// Floor height in file units along the up axis; nullopt: calibrate from the feet (the 2nd
-  /// percentile over frames of the lowest foot node, see BvhImporter::floor()).
+  /// Floor height in file units along the up axis; nullopt: calibrate from the feet (where
+  /// planted feet rest, see BvhImporter::create in bvh_import.cpp).
   std::optional<double> floor;
   /// Keep frame 0 even if it is a rest/T-pose frame discontinuous with the motion.
   bool keep_first = false;
@@ -76,17 +76,19 @@ class BvhImporter {
  public:
   /// Resolves the mapping (errors name the missing joint and the map), scale, floor and the
   /// subject's rig (default_rig() with this skeleton's lengths, radii, widths and height).
+  /// The importer keeps a pointer to `clip`: the clip must outlive it (and not move).
   static Result<BvhImporter> create(const BvhClip& clip, const BvhImportOptions& opt);
 
   const BvhClip& clip() const { return *clip_; }
   const RigConfig& rig() const { return rig_; }
   RigConfig& rig() { return rig_; }
   const BvhMapping& mapping() const { return map_; }
-  double scale() const { return scale_; }             ///< m per file unit
+  double scale() const { return scale_; }  ///< m per file unit
   std::string scale_reason() const { return scale_reason_; }
-  double floor() const { return floor_; }             ///< file units along up
-  int first_frame() const { return first_frame_; }    ///< 1 if a leading T-pose was dropped
-  double height() const { return rig_.height; }       ///< m, rest-pose standing height
+  double floor() const { return floor_; }  ///< file units along up
+  const std::string& floor_reason() const { return floor_reason_; }
+  int first_frame() const { return first_frame_; }  ///< 1 if a leading T-pose was dropped
+  double height() const { return rig_.height; }     ///< m, rest-pose standing height
 
   /// A file-frame pose (units, axes) in world metres with the floor at z = 0.
   Pose to_world(const Pose& file_pose) const;
@@ -107,6 +109,7 @@ class BvhImporter {
   double scale_ = 1.0;
   std::string scale_reason_;
   double floor_ = 0.0;
+  std::string floor_reason_;
   int first_frame_ = 0;
   int up_ = 1;  // index of the up axis in the file
   Eigen::Quaterniond to_z_up_ = Eigen::Quaterniond::Identity();
@@ -124,7 +127,7 @@ struct BvhImportRequest {
   std::string object_track;  ///< CSV, optional; requires object_mesh
   std::string object_mesh;
   std::optional<double> mesh_scale;  ///< m per mesh unit (default: default rig's, else 1)
-  std::string label;         ///< CLASS or CLASS:FIRST-LAST (BVH frame numbers), optional
+  std::string label;                 ///< CLASS or CLASS:FIRST-LAST (BVH frame numbers), optional
 };
 struct BvhImportReport {
   std::string map_name;
@@ -132,7 +135,7 @@ struct BvhImportReport {
   std::string scale_reason;
   double floor = 0.0;
   double height = 0.0;
-  int frames = 0;        ///< frames written
+  int frames = 0;  ///< frames written
   int first_frame = 0;
   uint64_t samples = 0;
   bool object = false;

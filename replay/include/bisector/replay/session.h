@@ -7,6 +7,7 @@
 #include <bisector/rig.h>
 #include <bisector/sample.h>
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -19,11 +20,11 @@ namespace bisector::replay {
 
 /// A labelled segment of a session: the ground truth for one interaction.
 struct Annotation {
-  uint32_t id = 0;         ///< unique within the session, assigned by the writer
-  double start = 0.0;      ///< s, host time (recording time)
-  double end = 0.0;        ///< s
-  std::string label;       ///< class: "pick_up", "put_down", "hold", "step_over", "other:..."
-  std::string object;      ///< object name, may be empty
+  uint32_t id = 0;     ///< unique within the session, assigned by the writer
+  double start = 0.0;  ///< s, host time (recording time)
+  double end = 0.0;    ///< s
+  std::string label;   ///< class: "pick_up", "put_down", "hold", "step_over", "other:..."
+  std::string object;  ///< object name, may be empty
 };
 
 /// What the header says about the session.
@@ -31,7 +32,7 @@ struct SessionMetadata {
   std::string subject;
   std::string object;
   std::string notes;
-  double sample_rate = 0.0;  ///< Hz, nominal device frame rate
+  double sample_rate = 0.0;                  ///< Hz, nominal device frame rate
   std::map<std::string, std::string> extra;  ///< free key/value pairs (generator parameters...)
 };
 
@@ -40,14 +41,14 @@ struct Session {
   uint16_t format_version = 0;
   SessionMetadata metadata;
   RigConfig rig;
-  std::vector<SensorSample> samples;            ///< in file order (non-decreasing host_time)
-  std::vector<Annotation> annotations;          ///< live ones (removals applied)
-  std::vector<drivers::SourceEvent> events;     ///< gaps, resyncs, ... recorded by the source
+  std::vector<SensorSample> samples;         ///< in file order (non-decreasing host_time)
+  std::vector<Annotation> annotations;       ///< live ones (removals applied)
+  std::vector<drivers::SourceEvent> events;  ///< gaps, resyncs, ... recorded by the source
 };
 
 /// Where and why a reader stopped before the end of the file.
 struct Damage {
-  uint64_t offset = 0;   ///< byte offset of the first bad record
+  uint64_t offset = 0;  ///< byte offset of the first bad record
   std::string reason;
 };
 
@@ -125,7 +126,9 @@ Result<ReadSession> read_session_from_memory(std::string_view bytes, const std::
 /// Writer tunables.
 struct SessionWriterOptions {
   double flush_interval = 0.1;  ///< s of sample (host) time per chunk
-  double sync_interval = 1.0;   ///< s of wall time between fdatasync() calls; <= 0: never
+  /// s of wall time between fdatasync() calls (also after the header and at close);
+  /// <= 0: never (the OS writes back when it likes; a power cut may lose more than a chunk).
+  double sync_interval = 1.0;
   size_t max_chunk_samples = 65536;  ///< a chunk is written when this full, whatever the time
 };
 
@@ -165,6 +168,29 @@ class SessionWriter {
 Result<uint32_t> append_annotation(const std::string& path, const Annotation& a);
 /// Appends a removal record for annotation `id` (an error if no live annotation has it).
 Status remove_annotation(const std::string& path, uint32_t id);
+
+/// What `bisector info` reports about a session: counts, timing and data quality.
+struct SessionSummary {
+  struct Sensor {
+    uint16_t id = 0;
+    std::string on;  ///< "head", "object box", or "not in rig"
+    uint64_t samples = 0;
+    std::array<uint64_t, 5> status{};  ///< counts by SensorStatus (ok, missing, ...)
+  };
+  uint64_t samples = 0;
+  uint64_t frames = 0;  ///< distinct device frames (runs of one frame_no)
+  uint64_t first_frame = 0, last_frame = 0;
+  double first_time = 0.0, last_time = 0.0;  ///< host times of the first and last sample
+  double duration = 0.0;                     ///< s, last_time - first_time
+  double nominal_rate = 0.0;                 ///< Hz, from the header
+  double measured_rate = 0.0;                ///< Hz, (frames - 1) / duration
+  uint64_t missing_samples = 0;              ///< rig sensors absent from frames that exist
+  uint64_t frame_gaps = 0;                   ///< frames skipped by the frame counter
+  uint64_t dropped_frames = 0;               ///< frames the source reported dropped (events)
+  std::vector<Sensor> sensors;               ///< by id
+  std::map<std::string, uint64_t> events;    ///< count by event kind name
+};
+SessionSummary summarize(const Session& s);
 
 /// Host time of the session's first sample (0 if it has none): session times given to users
 /// ("10 s into the recording") are host_time - session_start(s).

@@ -20,15 +20,15 @@ struct HubCodecOptions {
 };
 
 struct HubCounters {
-  uint64_t frames = 0;          ///< CAN frames fed
+  uint64_t frames = 0;  ///< CAN frames fed
   uint64_t syncs = 0;
-  uint64_t samples = 0;         ///< complete samples
-  uint64_t missing = 0;         ///< samples reported missing
-  uint64_t mismatched = 0;      ///< halves whose counter byte was not the current SYNC's
-  uint64_t malformed = 0;       ///< wrong DLC, RTR, index out of range, ...
+  uint64_t samples = 0;     ///< complete samples
+  uint64_t missing = 0;     ///< samples reported missing
+  uint64_t mismatched = 0;  ///< halves whose counter byte was not the current SYNC's
+  uint64_t malformed = 0;   ///< wrong DLC, RTR, index out of range, ...
   uint64_t error_frames = 0;
   uint64_t dropped_frames = 0;
-  uint64_t ignored = 0;         ///< ids not in the protocol
+  uint64_t ignored = 0;  ///< ids not in the protocol
 };
 
 class HubCodec {
@@ -64,7 +64,8 @@ class HubCodec {
   uint8_t sensor_count_ = 0;
   uint64_t frame_no_ = 0;
   double device_time_ = 0.0;
-  double host_time_ = 0.0;
+  double host_time_ = 0.0;   ///< filtered host time of the current SYNC
+  double event_time_ = 0.0;  ///< arrival time of the frame being decoded
   std::optional<uint16_t> last_counter_;
   std::optional<uint32_t> last_hub_time_;
   uint64_t hub_time_hi_ = 0;

@@ -32,10 +32,10 @@ struct CodecOptions {
 };
 
 struct CodecCounters {
-  uint64_t bytes = 0;           ///< bytes fed
-  uint64_t records = 0;         ///< well-formed records decoded (data and replies)
+  uint64_t bytes = 0;    ///< bytes fed
+  uint64_t records = 0;  ///< well-formed records decoded (data and replies)
   uint64_t samples = 0;
-  uint64_t resyncs = 0;         ///< runs of skipped bytes
+  uint64_t resyncs = 0;  ///< runs of skipped bytes
   uint64_t bytes_skipped = 0;
   uint64_t dropped_frames = 0;
   uint64_t unexpected_records = 0;  ///< data records of a different output list
@@ -64,8 +64,8 @@ class Codec {
 
  private:
   void skip_one();
-  bool dispatch(const RecordHeader& h, const uint8_t* payload, double host_time,
-                SampleBatch& out, std::vector<Reply>* replies);
+  bool dispatch(const RecordHeader& h, const uint8_t* payload, double host_time, SampleBatch& out,
+                std::vector<Reply>* replies);
 
   CodecOptions opts_;
   State state_ = State::syncing;

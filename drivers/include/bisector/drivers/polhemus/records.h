@@ -27,8 +27,8 @@ inline constexpr uint16_t kMaxPayload = 512;
 inline constexpr int kMaxStations = 16;
 
 /// Command bytes seen in record headers.
-inline constexpr uint8_t kCmdContinuous = 'C';   ///< a record of continuous output
-inline constexpr uint8_t kCmdSingle = 'P';       ///< a record answering a single-shot P
+inline constexpr uint8_t kCmdContinuous = 'C';     ///< a record of continuous output
+inline constexpr uint8_t kCmdSingle = 'P';         ///< a record answering a single-shot P
 inline constexpr uint8_t kCmdActiveStations = 21;  ///< ^U: detected/active station masks
 
 /// Payload of one station's record for the output list O*,8,9,11,3,7:
@@ -43,7 +43,7 @@ struct RecordHeader {
   Family family = Family::liberty;
   uint8_t station = 0;  ///< 1-based; 0 in replies that concern the whole unit
   uint8_t command = 0;
-  uint8_t error = 0;    ///< device error code (0 none)
+  uint8_t error = 0;  ///< device error code (0 none)
   uint16_t payload_size = 0;
 };
 
@@ -52,7 +52,7 @@ struct DataRecord {
   uint32_t timestamp_ms = 0;
   uint32_t frame_count = 0;
   int32_t distortion = 0;
-  std::array<float, 3> position{};     ///< device units (cm after U1)
+  std::array<float, 3> position{};              ///< device units (cm after U1)
   std::array<float, 4> quaternion{1, 0, 0, 0};  ///< w, x, y, z
 };
 
@@ -60,11 +60,10 @@ struct DataRecord {
 void append_record(std::vector<uint8_t>& out, const RecordHeader& h,
                    std::span<const uint8_t> payload);
 /// Appends a continuous-output data record for `station`.
-void append_data_record(std::vector<uint8_t>& out, Family f, uint8_t station,
-                        const DataRecord& r, uint8_t command = kCmdContinuous);
+void append_data_record(std::vector<uint8_t>& out, Family f, uint8_t station, const DataRecord& r,
+                        uint8_t command = kCmdContinuous);
 /// Appends the ^U0 reply: u32 detected mask, u32 active mask (bit i = station i+1).
-void append_station_reply(std::vector<uint8_t>& out, Family f, uint32_t detected,
-                          uint32_t active);
+void append_station_reply(std::vector<uint8_t>& out, Family f, uint32_t detected, uint32_t active);
 /// Decodes a data payload (exactly kDataPayloadSize bytes).
 DataRecord decode_data_payload(std::span<const uint8_t> payload);
 

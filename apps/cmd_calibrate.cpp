@@ -1,0 +1,111 @@
+// `bisector calibrate`: record the subject standing still in a known pose and write the rig
+// with every body sensor's offset to its bone (and, optionally, the limb lengths implied).
+#include <bisector/drivers/calibration.h>
+#include <bisector/replay/sources.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "commands.h"
+
+namespace bisector::apps {
+
+void register_calibrate(CLI::App& app) {
+  struct Opts {
+    std::string source, pose = "n", rig_in, out;
+    double seconds = 3.0, settle = 0.5;
+    bool fit_lengths = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = app.add_subcommand(
+      "calibrate",
+      "Compute each sensor's offset to its bone: the subject stands still in a known pose "
+      "(N-pose: upright, arms hanging, palms in; T-pose: arms straight out sideways, palms "
+      "down), feet flat on the floor, while the sensors are read; writes the rig file.");
+  c->add_option("--source", o->source,
+                "Where the sensors are read from (" +
+                    std::string("polhemus-usb, polhemus-serial:PORT, can:IFACE, "
+                                "a recorded session, ...; see `bisector live --help`)"))
+      ->required();
+  c->add_option("--pose", o->pose, "The pose the subject holds: n (N-pose) or t (T-pose)")
+      ->check(CLI::IsMember({"n", "t"}))
+      ->capture_default_str();
+  c->add_option("--seconds", o->seconds, "How long to record the still pose, s")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c->add_option("--settle", o->settle, "Seconds skipped at the start while the subject settles")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c->add_option("--rig", o->rig_in,
+                "Rig with the subject's bone lengths and which sensor is on which bone "
+                "(default: the source's rig, else config/rig/default.toml)");
+  c->add_flag("--fit-lengths", o->fit_lengths,
+              "Also estimate torso, arm and leg lengths from the sensors (needs sensors placed "
+              "close to the input rig's offsets)");
+  c->add_option("-o,--output", o->out, "Rig file (TOML) to write")->required();
+  c->callback([o] {
+    auto src = replay::open_source(o->source);
+    if (!src.ok()) throw BisectorError(src.error());
+    drivers::Source& s = **src;
+    RigConfig rig;
+    if (!o->rig_in.empty()) {
+      auto r = load_rig(o->rig_in);
+      if (!r.ok()) throw BisectorError(r.error());
+      rig = *r;
+    } else if (auto r = s.rig()) {
+      rig = *r;
+    } else {
+      rig = default_rig();
+    }
+    std::fprintf(stderr, "calibrate: reading %s; hold the %s-pose for %.1f s...\n",
+                 s.describe().c_str(), o->pose == "t" ? "T" : "N", o->settle + o->seconds);
+    std::vector<SensorSample> kept;
+    std::optional<double> t0;
+    bool done = false;
+    while (!done) {
+      drivers::SampleBatch b;
+      const auto st = s.read(b, std::chrono::milliseconds(200));
+      for (const auto& e : b.events)
+        std::fprintf(stderr, "calibrate: %s: %s\n",
+                     std::string(drivers::event_kind_name(e.kind)).c_str(), e.message.c_str());
+      for (const auto& x : b.samples) {
+        if (!t0) t0 = x.host_time;
+        const double t = x.host_time - *t0;
+        if (t >= o->settle + o->seconds)
+          done = true;
+        else if (t >= o->settle)
+          kept.push_back(x);
+      }
+      if (st == drivers::ReadStatus::end) break;
+    }
+    s.stop();
+    drivers::CalibrationOptions co;
+    co.pose = o->pose == "t" ? drivers::CalibrationPose::t_pose : drivers::CalibrationPose::n_pose;
+    co.fit_lengths = o->fit_lengths;
+    auto res = drivers::calibrate_rig(kept, rig, co);
+    if (!res.ok()) throw BisectorError(res.error());
+    for (const auto& w : res->warnings) std::fprintf(stderr, "calibrate: warning: %s\n", w.c_str());
+    std::printf("heading %.1f deg, pelvis at (%.3f, %.3f, %.3f) m\n", res->heading * 57.29578,
+                res->pelvis.x(), res->pelvis.y(), res->pelvis.z());
+    for (const auto& sc : res->sensors) {
+      const auto& p = sc.sensor_in_bone.position;
+      const auto& q = sc.sensor_in_bone.orientation;
+      std::printf(
+          "sensor %2u %-16s offset (%+.3f, %+.3f, %+.3f) m  q (%.3f, %.3f, %.3f, %.3f)  "
+          "%zu samples, spread %.1f mm\n",
+          sc.sensor, std::string(bone_name(sc.bone)).c_str(), p.x(), p.y(), p.z(), q.w(), q.x(),
+          q.y(), q.z(), sc.samples, sc.spread * 1000);
+    }
+    if (o->fit_lengths)
+      for (int i = 0; i < kBoneCount; ++i)
+        std::printf("length %-16s %.3f m\n", std::string(kBoneNames[i]).c_str(),
+                    res->rig.bones[i].length);
+    std::ofstream out(o->out);
+    if (!out) throw BisectorError(Error{"cannot write", o->out, {}, {}});
+    out << rig_to_toml(res->rig);
+    std::fprintf(stderr, "calibrate: wrote %s\n", o->out.c_str());
+  });
+}
+
+}  // namespace bisector::apps

@@ -1,0 +1,98 @@
+// `bisector db info|list-log|promote`: what a database holds, the live pipeline's
+// interaction log, and turning a logged interaction into a labelled clip.
+#include <bisector/recognizer/database.h>
+
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+
+#include "commands.h"
+
+namespace bisector::apps {
+namespace {
+
+recognizer::Database open_existing(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw BisectorError(Error{"no such database", path, {}, {}});
+  auto db = recognizer::Database::open(path);
+  if (!db.ok()) throw BisectorError(db.error());
+  return std::move(db.value());
+}
+
+void run_info(const std::string& path) {
+  auto db = open_existing(path);
+  auto info = db.info();
+  if (!info.ok()) throw BisectorError(info.error());
+  std::printf("%s: schema %d, %d sessions indexed, %d failed, %d logged interactions\n",
+              path.c_str(), info->schema_version, info->sessions_indexed, info->sessions_failed,
+              info->log_entries);
+  for (const auto& [method, by_label] : info->clips) {
+    int total = 0;
+    for (const auto& [l, n] : by_label) total += n;
+    std::printf("  %-11s %5d clips:", method.c_str(), total);
+    for (const auto& [l, n] : by_label) std::printf(" %s %d", l.c_str(), n);
+    std::printf("\n");
+  }
+  if (info->thresholds.empty()) std::printf("  no class thresholds set\n");
+  for (const auto& [l, t] : info->thresholds) std::printf("  threshold %-10s %.6g\n", l.c_str(), t);
+}
+
+void run_list_log(const std::string& path, int limit) {
+  auto db = open_existing(path);
+  auto log = db.list_log(limit);
+  if (!log.ok()) throw BisectorError(log.error());
+  std::printf("%6s  %-19s  %-10s  %9s  %9s  %10s  %6s  %8s  %s\n", "id", "logged", "class",
+              "start s", "end s", "score", "clip", "promoted", "source");
+  for (const auto& e : *log) {
+    char when[32];
+    const std::time_t t = static_cast<std::time_t>(e.created_at);
+    std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S", std::localtime(&t));
+    std::printf("%6lld  %-19s  %-10s  %9.3f  %9.3f  %10.5g  %6s  %8s  %s\n",
+                static_cast<long long>(e.id), when, e.label.c_str(), e.start, e.end, e.score,
+                e.best_clip ? std::to_string(*e.best_clip).c_str() : "-",
+                e.promoted_clip ? std::to_string(*e.promoted_clip).c_str() : "-", e.source.c_str());
+  }
+  if (log->empty()) std::printf("(the interaction log is empty)\n");
+}
+
+void run_promote(const std::string& path, int64_t id, const std::string& label) {
+  auto db = open_existing(path);
+  auto clip = db.promote(id, label);
+  if (!clip.ok()) throw BisectorError(clip.error());
+  std::printf("logged interaction %lld is now clip %lld (%s)\n", static_cast<long long>(id),
+              static_cast<long long>(*clip), label.c_str());
+}
+
+}  // namespace
+
+void register_db(CLI::App& app) {
+  auto path = std::make_shared<std::string>("interactions.db");
+  auto* cmd = app.add_subcommand("db", "Inspect an interaction database and curate its log");
+  cmd->require_subcommand(1);
+  auto* info =
+      cmd->add_subcommand("info", "Clip counts per method and class, sessions, thresholds");
+  info->add_option("--db", *path, "The database file")->capture_default_str();
+  info->callback([path] { run_info(*path); });
+
+  auto limit = std::make_shared<int>(0);
+  auto* list =
+      cmd->add_subcommand("list-log", "The interactions the live pipeline logged, newest first");
+  list->add_option("--db", *path, "The database file")->capture_default_str();
+  list->add_option("--limit", *limit, "Show at most this many (0 = all)")->capture_default_str();
+  list->callback([path, limit] { run_list_log(*path, *limit); });
+
+  auto id = std::make_shared<int64_t>(0);
+  auto label = std::make_shared<std::string>();
+  auto* promote = cmd->add_subcommand(
+      "promote",
+      "Make a logged interaction a labelled clip of the database (so future queries and the "
+      "live recognizer match against it)");
+  promote->add_option("ID", *id, "The log entry id (see list-log)")->required();
+  promote
+      ->add_option("--class", *label,
+                   "Its class: pick_up, put_down, hold, step_over, or another label")
+      ->required();
+  promote->add_option("--db", *path, "The database file")->capture_default_str();
+  promote->callback([path, id, label] { run_promote(*path, *id, *label); });
+}
+
+}  // namespace bisector::apps

@@ -1,0 +1,121 @@
+// `bisector synth`: the synthetic labelled dataset (or long continuous sessions), with
+// optional preview pictures.
+#include "commands.h"
+
+#include <bisector/replay/synth.h>
+#include <bisector/replay/synth_objects.h>
+#include <bisector/replay/synth_render.h>
+#include <bisector/result.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <set>
+
+#include <fmt/format.h>
+
+namespace bisector::apps {
+
+void register_synth(CLI::App& app) {
+  struct Opts {
+    std::string out, preview, meshes;
+    uint64_t seed = 1;
+    int clips = 185, sessions = 1, interactions = 6, threads = 2;
+    double rate = 120.0;
+    bool continuous = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* cmd = app.add_subcommand(
+      "synth",
+      "Generate a synthetic labelled interaction dataset like the paper's: 185 clips (Table 1's "
+      "objects; 39 pick up, 33 put down, 34 hold, 18 step over, 61 others), one session file "
+      "per clip with its labelled segment as an annotation, plus manifest.tsv/manifest.json. "
+      "The same seed gives the same bytes.");
+  cmd->add_option("--out", o->out, "Directory to write the sessions and manifest into")->required();
+  cmd->add_option("--seed", o->seed, "Random seed (subjects, motion parameters, sensor noise)")
+      ->capture_default_str();
+  cmd->add_option("--clips", o->clips,
+                  "Number of clips: 185 is the paper's make-up; fewer take an evenly spread "
+                  "subset, more repeat it with new parameters")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--rate", o->rate, "Sensor frame rate in Hz")->capture_default_str()->check(CLI::Range(1.0, 1000.0));
+  cmd->add_option("--threads", o->threads, "Worker threads (the output does not depend on it)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 16));
+  cmd->add_flag("--continuous", o->continuous,
+                "Instead of clips, write long sessions chaining several interactions with one "
+                "object (idle standing and walking between them); the true segments are the "
+                "session's annotations and are listed in continuous.tsv");
+  cmd->add_option("--sessions", o->sessions, "With --continuous: number of sessions")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--interactions", o->interactions, "With --continuous: interactions per session")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 200));
+  cmd->add_option("--preview", o->preview,
+                  "Also draw PNG previews into this directory: the first clip of every class "
+                  "(or every continuous session), a few frames side by side");
+  cmd->add_option("--write-meshes", o->meshes,
+                  "Only write the 14 object meshes (OBJ) into this directory and exit");
+  cmd->callback([o] {
+    namespace fs = std::filesystem;
+    using namespace bisector::replay;
+    if (!o->meshes.empty()) {
+      for (const auto& p : synth::write_object_meshes(o->meshes)) std::cout << p << "\n";
+      return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    if (o->continuous) {
+      synth::ContinuousOptions co;
+      co.seed = o->seed;
+      co.sessions = o->sessions;
+      co.interactions = o->interactions;
+      co.rate = o->rate;
+      const auto paths = synth::generate_continuous(o->out, co);
+      for (const auto& p : paths) std::cout << p << "\n";
+      if (!o->preview.empty()) {
+        fs::create_directories(o->preview);
+        for (const auto& p : paths) {
+          auto rs = read_session(p);
+          if (!rs.ok()) throw BisectorError(rs.error());
+          RenderOptions ro;
+          ro.frames = 6;
+          render_session_png(rs->session, (fs::path(o->preview) / (fs::path(p).stem().string() + ".png")).string(), ro);
+        }
+      }
+      return;
+    }
+    synth::DatasetOptions dopt;
+    dopt.seed = o->seed;
+    dopt.clips = o->clips;
+    dopt.rate = o->rate;
+    dopt.threads = o->threads;
+    int last = -1;
+    const auto rep = synth::generate_dataset(o->out, dopt, [&](int done, int total) {
+      if (done / 20 != last / 20 || done == total) {
+        std::cerr << fmt::format("\r{} / {} clips", done, total) << std::flush;
+        last = done;
+      }
+    });
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cerr << "\n";
+    std::cout << fmt::format("wrote {} clips ({:.1f} s of sessions, {:.1f} MB) to {} in {:.1f} s\n",
+                             rep.rows.size(), rep.session_seconds, rep.bytes / 1e6, o->out, wall);
+    if (!o->preview.empty()) {
+      fs::create_directories(o->preview);
+      std::set<std::string> done;
+      for (const auto& r : rep.rows) {
+        const std::string cls(synth::class_label(r.spec.cls));
+        if (!done.insert(cls).second) continue;
+        auto rs = read_session((fs::path(o->out) / r.file).string());
+        if (!rs.ok()) throw BisectorError(rs.error());
+        const std::string png = (fs::path(o->preview) / (r.spec.id + ".png")).string();
+        render_session_png(rs->session, png, RenderOptions{});
+        std::cout << png << "\n";
+      }
+    }
+  });
+}
+
+}  // namespace bisector::apps

@@ -1,0 +1,148 @@
+// The interaction database: indexed clips (key-frames per feature method), the sessions they
+// came from, the live pipeline's interaction log, and per-class thresholds. One SQLite file
+// (WAL mode, so one writer and any number of readers in other processes); the only SQLite
+// adapter is database_sqlite.cpp. This header speaks std types only.
+#pragma once
+
+#include <bisector/pipeline/feature.h>
+#include <bisector/result.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace bisector::recognizer {
+
+inline constexpr int kSchemaVersion = 1;
+
+/// One method's key-frames of a clip.
+struct ClipKeyframes {
+  std::string method;
+  int method_version = 0;
+  std::string method_params;
+  std::vector<int> indices;   ///< key-frame positions in the clip's frames (frame_begin-relative)
+  std::vector<double> times;  ///< s, their times
+  std::vector<std::vector<uint8_t>> blobs;  ///< FeatureMethod::encode of each key-frame
+  int frames = 0;                           ///< frames the selection looked at
+  int skipped_invalid = 0;                  ///< of which had no valid feature
+};
+
+/// A labelled segment of a session (or a promoted logged interaction).
+struct ClipRecord {
+  int64_t id = 0;  ///< assigned by the database
+  std::string label;
+  std::string object;
+  std::string session_path;
+  std::string session_hash;
+  int segment = -1;         ///< annotation index in the session (-1: promoted from the log)
+  int64_t frame_begin = 0;  ///< assembled-frame range [begin, end) in the session
+  int64_t frame_end = 0;
+  double start = 0.0, end = 0.0;         ///< s
+  std::vector<ClipKeyframes> keyframes;  ///< per method (one entry when read per method)
+};
+
+/// A clip as the live recognizer needs it: the multi_pfh (or multi, pfh) key-frames decoded.
+struct Clip {
+  int64_t id = 0;
+  std::string label;
+  std::string object;
+  double start = 0.0, end = 0.0;
+  std::vector<double> keyframe_times;
+  std::vector<pipeline::FrameFeature> keyframes;
+};
+
+/// A session as the index saw it.
+struct SessionRecord {
+  std::string hash;
+  std::string path;
+  std::string status;  ///< "indexed" or "failed"
+  std::string error;   ///< why it failed, or the salvage note of a damaged file
+  int clips = 0;
+};
+
+/// An interaction recognised by the live pipeline.
+struct LoggedInteraction {
+  int64_t id = 0;
+  std::string label;
+  double start = 0.0, end = 0.0;  ///< s, host time
+  double score = 0.0;             ///< DTW distance to the best clip
+  std::optional<int64_t> best_clip;
+  std::string source;  ///< e.g. "replay:FILE", "polhemus-usb"
+  int64_t frame_begin = 0, frame_end = 0;
+  std::string method = "multi_pfh";
+  std::vector<pipeline::FrameFeature> keyframes;
+  double created_at = 0.0;  ///< unix seconds (filled by the database)
+  std::optional<int64_t> promoted_clip;
+};
+
+struct DatabaseInfo {
+  int schema_version = 0;
+  std::map<std::string, std::map<std::string, int>> clips;  ///< method -> label -> count
+  int sessions_indexed = 0, sessions_failed = 0;
+  int log_entries = 0;
+  std::map<std::string, double> thresholds;
+};
+
+/// Opens or creates a database, migrating older schemas. All member functions report
+/// failures as Errors naming the file; none throws. One Database per thread (SQLite
+/// connections are not shared); several processes may open the same file.
+class Database {
+ public:
+  static Result<Database> open(const std::string& path);
+  Database(Database&&) noexcept;
+  Database& operator=(Database&&) noexcept;
+  ~Database();
+
+  const std::string& path() const;
+  int schema_version() const;
+  /// "ok", or SQLite's integrity_check report.
+  Result<std::string> integrity_check();
+
+  // --- sessions and clips (the index) ---
+  Result<std::optional<SessionRecord>> session(const std::string& hash);
+  /// Stores a session and all its clips in one transaction (all or nothing); replaces an
+  /// earlier record of the same hash (a failed one, or a session re-indexed with new methods).
+  Result<std::vector<int64_t>> add_session(const SessionRecord& session,
+                                           const std::vector<ClipRecord>& clips);
+  /// Records a session that could not be indexed (no clips).
+  Status record_failed_session(const std::string& hash, const std::string& path,
+                               const std::string& error);
+  /// Every clip with key-frames of `method`, ordered by id; `keyframes` holds that method only.
+  Result<std::vector<ClipRecord>> clip_records(const std::string& method);
+  /// Every clip of an IBS method ("multi_pfh" default), key-frames decoded.
+  Result<std::vector<Clip>> clips_for_method(const std::string& method = "multi_pfh");
+  /// Adds one clip (with its key-frames) outside any session; returns its id.
+  Result<int64_t> add_clip(const ClipRecord& clip);
+
+  // --- thresholds (meta table, key "threshold.<class>") ---
+  Status set_class_threshold(const std::string& label, double value);
+  Result<std::optional<double>> class_threshold(const std::string& label);
+  Result<std::map<std::string, double>> class_thresholds();
+
+  // --- interaction log ---
+  Result<int64_t> log_interaction(const LoggedInteraction& e);
+  /// Newest first; at most `limit` entries (0 = all).
+  Result<std::vector<LoggedInteraction>> list_log(int limit = 0);
+  /// Turns logged interaction `log_id` into a clip of class `label` (its key-frames as that
+  /// method's clip); returns the new clip id. Promoting twice is an error.
+  Result<int64_t> promote(int64_t log_id, const std::string& label);
+
+  Result<DatabaseInfo> info();
+
+  // --- meta (key/value) ---
+  Status set_meta(const std::string& key, const std::string& value);
+  Result<std::optional<std::string>> meta(const std::string& key);
+
+ private:
+  struct Impl;
+  explicit Database(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Content hash of a file (64-bit FNV-1a over its bytes, hex), to recognise indexed sessions.
+Result<std::string> file_content_hash(const std::string& path);
+
+}  // namespace bisector::recognizer

@@ -1,0 +1,66 @@
+// The paper's motion-retrieval evaluation (§5.4): leave-one-out retrieval over all labelled
+// clips, per class the averaged precision-recall curve and average precision, and the mean
+// over classes (mAP), per method; plus the summary files and the plots (Fig. 13, Fig. 14).
+#pragma once
+
+#include <bisector/recognizer/retrieval.h>
+#include <bisector/result.h>
+
+#include <string>
+#include <vector>
+
+namespace bisector::recognizer {
+
+/// The four evaluated classes; every other label is a distractor ("other").
+const std::vector<std::string>& eval_classes();
+/// `label` if it is one of eval_classes(), else "other".
+std::string eval_class(const std::string& label);
+
+/// Recall levels of the averaged PR curves: 0, 0.05, ..., 1.
+inline constexpr int kRecallLevels = 21;
+
+/// One query's ranking: `relevant[k]` says whether the k-th ranked item is relevant;
+/// `total_relevant` counts the relevant items in the whole database (minus the query).
+struct RankingScore {
+  double ap = 0.0;                ///< mean of precision@k over the ranks k of relevant items
+  std::vector<double> precision;  ///< interpolated precision at each recall level
+};
+RankingScore score_ranking(const std::vector<bool>& relevant, int total_relevant);
+
+struct ClassResult {
+  std::string label;
+  int queries = 0;
+  double ap = 0.0;                ///< mean AP over the class's queries
+  std::vector<double> precision;  ///< averaged interpolated PR curve (kRecallLevels)
+};
+
+struct MethodResult {
+  std::string method;
+  int clips = 0;
+  double map = 0.0;  ///< mean of the classes' AP (classes with no query left out)
+  std::vector<ClassResult> classes;
+};
+
+using DistanceMatrix = std::vector<std::vector<double>>;
+
+/// Leave-one-out evaluation of a clip x clip distance matrix. Queries: clips of the four
+/// classes; ranked: every other clip by (distance, index); relevant: same class. "other"
+/// clips are ranked (as distractors) but never queries and never relevant.
+MethodResult evaluate_distances(const std::string& method, const DistanceMatrix& d,
+                                const std::vector<std::string>& labels);
+
+/// All-pairs DTW distances of `clips` under `method`, on `threads` threads (0 = all cores).
+DistanceMatrix distance_matrix(const FeatureMethod& method, const std::vector<Sequence>& clips,
+                               double window_fraction = 0.0, int threads = 0);
+
+/// Writes summary.md and summary.json into `dir`.
+Status write_eval_summary(const std::string& dir, const std::vector<MethodResult>& results,
+                          const std::string& note);
+
+/// PNG of the PR curves, one panel per class, one line per method (paper Fig. 14).
+Status write_pr_plot(const std::string& png, const std::vector<MethodResult>& results);
+/// PNG of the distance matrix with clips sorted by class (paper Fig. 13); brighter = closer.
+Status write_matrix_plot(const std::string& png, const std::string& title, const DistanceMatrix& d,
+                         const std::vector<std::string>& labels);
+
+}  // namespace bisector::recognizer

@@ -1,0 +1,44 @@
+// One call that runs the live pipeline from a source spec to recognised interactions: what
+// `bisector live`, `bisector demo`, `bisector eval-online` and the end-to-end tests share.
+#pragma once
+
+#include <bisector/pipeline_config.h>
+#include <bisector/recognizer/online_eval.h>
+#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/result.h>
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace bisector::recognizer {
+
+struct OnlineRunOptions {
+  std::string source;            ///< a source spec (replay:FILE?factor=F, polhemus-usb, can:can0, ...)
+  std::string db_path;           ///< the interaction database; empty: features only
+  std::string rig_path;          ///< rig for hardware sources (replay uses the session's rig)
+  PipelineConfig cfg;
+  RecognizerOptions recognizer;
+  std::string record_path;       ///< record raw samples here
+  std::string json_path;         ///< JSON lines of events ("-" stdout)
+  bool json_features = false;    ///< also a JSON line per feature frame
+  bool console = true;           ///< print events (and a status line on a terminal)
+  bool log_to_db = true;         ///< write events into the database's interaction log
+  bool handle_signals = true;    ///< Ctrl-C / SIGTERM stop the stream and drain
+};
+
+struct OnlineRunResult {
+  std::vector<InteractionEvent> events;
+  LiveCounters counters;
+  std::vector<TruthSegment> truth;  ///< the replayed session's annotations, if any
+  std::map<std::string, double> thresholds;
+  std::string threshold_origin;
+  size_t templates = 0;
+  std::string source_description;
+};
+
+/// Throws BisectorError on configuration errors (bad spec, missing database, bad rig).
+OnlineRunResult run_online(const OnlineRunOptions& opts);
+
+}  // namespace bisector::recognizer

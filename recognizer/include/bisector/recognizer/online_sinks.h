@@ -1,0 +1,72 @@
+// Sinks of the live pipeline: a console line, JSON lines, and the database's interaction log.
+#pragma once
+
+#include <bisector/recognizer/database.h>
+#include <bisector/recognizer/online_pipeline.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace bisector::recognizer {
+
+/// Prints events as they happen, and on a terminal a live status line (current best
+/// candidate, stream time, counters) that is rewritten in place.
+class ConsoleSink : public EventSink {
+ public:
+  explicit ConsoleSink(std::FILE* out = stdout, bool status_line = true);
+  void on_event(const InteractionEvent& e) override;
+  void on_tick(const Tick& t) override;
+  void close(const LiveCounters& c) override;
+
+ private:
+  void clear_status();
+  std::FILE* out_;
+  bool status_;
+  bool status_shown_ = false;
+};
+
+/// One JSON object per line per event (and, with `features`, per feature frame).
+class JsonLinesSink : public EventSink {
+ public:
+  /// `path` "-" is stdout. Throws BisectorError if the file cannot be created.
+  explicit JsonLinesSink(const std::string& path, bool features = false);
+  ~JsonLinesSink() override;
+  void on_event(const InteractionEvent& e) override;
+  void on_feature(const pipeline::FrameFeature& f) override;
+  void close(const LiveCounters& c) override;
+
+ private:
+  std::FILE* f_ = nullptr;
+  bool own_ = false;
+  bool features_;
+};
+
+/// Writes every event into the database's interaction log (its own connection, opened on
+/// the recognizer thread's first use).
+class DatabaseLogSink : public EventSink {
+ public:
+  DatabaseLogSink(std::string db_path, std::string source_name);
+  void on_event(const InteractionEvent& e) override;
+  const std::vector<int64_t>& logged() const { return ids_; }
+
+ private:
+  std::string path_, source_;
+  std::optional<Database> db_;
+  std::vector<int64_t> ids_;
+};
+
+/// Keeps the events in memory (tests, the demo's final comparison).
+class CollectSink : public EventSink {
+ public:
+  void on_event(const InteractionEvent& e) override { events.push_back(e); }
+  std::vector<InteractionEvent> events;
+};
+
+/// JSON of one event (no key-frames), shared by the sinks and `bisector live --json`.
+std::string event_json(const InteractionEvent& e);
+/// The counters as a human-readable block.
+std::string counters_text(const LiveCounters& c);
+
+}  // namespace bisector::recognizer

@@ -1,0 +1,308 @@
+// The stage loops of the live pipeline and the runner that wires them to threads.
+#include <bisector/recognizer/online_pipeline.h>
+
+#include <bisector/pipeline/bounded_queue.h>
+#include <bisector/pipeline/frame_assembly.h>
+#include <bisector/replay/session.h>
+
+#include <boost/asio/post.hpp>
+#include <boost/asio/thread_pool.hpp>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <thread>
+
+namespace bisector::recognizer {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double wall() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
+
+struct FrameJob {
+  RigFrame frame;
+  double arrival = 0.0;  ///< wall time the frame's last sample arrived
+  uint64_t seq = 0;
+};
+
+struct FeatureJob {
+  pipeline::FrameFeature feature;
+  double arrival = 0.0;
+  double done = 0.0;
+};
+
+/// Latency samples, kept bounded (a reservoir of the most recent ones).
+class LatencyLog {
+ public:
+  void add(double seconds) {
+    if (v_.size() >= kMax) v_[next_++ % kMax] = seconds;
+    else v_.push_back(seconds);
+  }
+  LatencySummary summary() const {
+    LatencySummary s;
+    s.count = v_.size();
+    if (v_.empty()) return s;
+    std::vector<double> v = v_;
+    std::sort(v.begin(), v.end());
+    auto at = [&](double q) { return 1000.0 * v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))]; };
+    s.p50_ms = at(0.5);
+    s.p99_ms = at(0.99);
+    s.max_ms = 1000.0 * v.back();
+    return s;
+  }
+
+ private:
+  static constexpr size_t kMax = 200000;
+  std::vector<double> v_;
+  size_t next_ = 0;
+};
+
+}  // namespace
+
+struct OnlinePipeline::Impl {
+  drivers::Source& source;
+  RigConfig rig;
+  std::optional<OnlineRecognizer> recognizer;
+  LiveOptions opts;
+  pipeline::FeatureEngine engine;
+  std::vector<EventSink*> sinks;
+
+  pipeline::BoundedQueue<FrameJob> frames;
+  // Feature results, put back in frame order by the recognizer stage.
+  std::mutex reorder_mu;
+  std::condition_variable reorder_cv;
+  std::map<uint64_t, FeatureJob> reorder;
+  std::mutex take_mu;
+  uint64_t next_seq = 0;  // assigned when a worker takes a frame (so drops leave no gap)
+  int workers_running = 0;
+
+  mutable std::mutex counters_mu;
+  LiveCounters c;
+  LatencyLog feature_lat, event_lat;
+  std::atomic<bool> stopping{false};
+  std::atomic<uint64_t> keyframes{0};  // written by the recognizer stage
+
+  Impl(drivers::Source& src, const RigConfig& r, std::optional<OnlineRecognizer> rec, LiveOptions o)
+      : source(src),
+        rig(r),
+        recognizer(std::move(rec)),
+        opts(std::move(o)),
+        engine(rig, opts.cfg),
+        frames(static_cast<size_t>(opts.cfg.live.queue_frames),
+               src.is_live() ? pipeline::Backpressure::drop_oldest : pipeline::Backpressure::wait) {}
+
+  LiveCounters snapshot() const {
+    std::lock_guard lock(counters_mu);
+    LiveCounters r = c;
+    r.dropped = frames.dropped();
+    r.feature_latency = feature_lat.summary();
+    r.event_latency = event_lat.summary();
+    r.keyframes = keyframes.load();
+    return r;
+  }
+
+  // Stage 1: read the source, record every sample, assemble frames, keep the feature rate.
+  void ingest() {
+    std::optional<replay::SessionWriter> recorder;
+    if (!opts.record_path.empty()) {
+      replay::SessionMetadata meta;
+      meta.sample_rate = source.nominal_rate();
+      meta.notes = "recorded by bisector live from " + source.describe();
+      recorder.emplace(opts.record_path, meta, rig);
+    }
+    pipeline::FrameAssembler assembler(rig, opts.cfg.live);
+    const double period = 1.0 / opts.cfg.live.feature_rate;
+    double last_passed = -1e300;
+    drivers::SampleBatch batch;
+    std::vector<RigFrame> out;
+    auto dispatch = [&](double arrival) {
+      for (RigFrame& f : out) {
+        if (f.time - last_passed < period * 0.999) {
+          std::lock_guard lock(counters_mu);
+          ++c.decimated;
+          continue;
+        }
+        last_passed = f.time;
+        frames.push(FrameJob{std::move(f), arrival, 0});
+      }
+      out.clear();
+    };
+    while (true) {
+      batch.clear();
+      const auto st = source.read(batch, std::chrono::milliseconds(50));
+      const double arrival = wall();
+      if (recorder) {
+        recorder->write(batch.samples);
+        for (const auto& e : batch.events) recorder->write_event(e);
+      }
+      for (const auto& s : batch.samples) assembler.push(s, out);
+      {
+        std::lock_guard lock(counters_mu);
+        c.samples += batch.samples.size();
+        for (const auto& e : batch.events) {
+          if (e.kind == drivers::SourceEvent::Kind::resync) c.resyncs += std::max<uint64_t>(e.count, 1);
+          if (e.kind == drivers::SourceEvent::Kind::dropped_frames) c.device_dropped_frames += e.count;
+        }
+      }
+      dispatch(arrival);
+      if (st == drivers::ReadStatus::end) break;
+    }
+    assembler.finish(out);
+    dispatch(wall());
+    if (recorder) recorder->close();
+    {
+      std::lock_guard lock(counters_mu);
+      const auto& a = assembler.stats();
+      c.frames = a.frames;
+      c.invalid_frames = a.invalid_frames;
+      c.rejected_poses = a.rejected;
+      c.held_poses = a.held;
+    }
+    frames.close();
+  }
+
+  // Stage 2 (several threads): one feature per frame.
+  void feature_worker() {
+    while (true) {
+      uint64_t seq = 0;
+      std::optional<FrameJob> job;
+      {
+        // Taking a frame and its sequence number is one step, so results have no gaps and
+        // keep the queue's order; a worker waiting here holds only take_mu.
+        std::lock_guard take(take_mu);
+        job = frames.pop(std::chrono::milliseconds(50));
+        if (job) seq = next_seq++;
+      }
+      if (!job) {
+        if (frames.closed_and_empty()) break;
+        continue;
+      }
+      FeatureJob r{engine.compute(job->frame), job->arrival, wall()};
+      std::lock_guard lock(reorder_mu);
+      reorder.emplace(seq, std::move(r));
+      reorder_cv.notify_all();
+    }
+    std::lock_guard lock(reorder_mu);
+    --workers_running;
+    reorder_cv.notify_all();
+  }
+
+  // Stage 3: features in frame order -> key-frames -> recognizer -> sinks.
+  void recognize() {
+    uint64_t want = 0;
+    double last_tick = wall();
+    std::deque<std::pair<double, double>> arrivals;  // (stream time, wall arrival) of recent frames
+    auto deliver = [&](const std::vector<InteractionEvent>& evs) {
+      for (const auto& e : evs) {
+        const double now = wall();
+        for (const auto& [t, a] : arrivals)
+          if (t >= e.end_time) {
+            std::lock_guard lock(counters_mu);
+            event_lat.add(now - a);
+            break;
+          }
+        {
+          std::lock_guard lock(counters_mu);
+          ++c.events;
+        }
+        for (EventSink* s : sinks) s->on_event(e);
+      }
+    };
+    while (true) {
+      std::optional<FeatureJob> job;
+      {
+        std::unique_lock lock(reorder_mu);
+        reorder_cv.wait_for(lock, std::chrono::milliseconds(100), [&] {
+          return (!reorder.empty() && reorder.begin()->first == want) || workers_running == 0;
+        });
+        if (!reorder.empty() && reorder.begin()->first == want) {
+          job = std::move(reorder.begin()->second);
+          reorder.erase(reorder.begin());
+          ++want;
+        } else if (workers_running == 0 && reorder.empty()) {
+          break;
+        }
+      }
+      if (job) {
+        const auto& f = job->feature;
+        {
+          std::lock_guard lock(counters_mu);
+          ++c.features;
+          if (!f.valid) ++c.invalid_features;
+          feature_lat.add(job->done - job->arrival);
+          c.stream_seconds = f.time;
+        }
+        arrivals.emplace_back(f.time, job->arrival);
+        if (arrivals.size() > 2048) arrivals.pop_front();
+        for (EventSink* s : sinks) s->on_feature(f);
+        if (recognizer) {
+          deliver(recognizer->push(f));
+          keyframes = recognizer->keyframes();
+        }
+      }
+      if (wall() - last_tick >= opts.tick_interval) {
+        last_tick = wall();
+        Tick t;
+        t.counters = snapshot();
+        t.stream_time = t.counters.stream_seconds;
+        if (recognizer) t.candidate = recognizer->best_candidate();
+        for (EventSink* s : sinks) s->on_tick(t);
+      }
+    }
+    if (recognizer) deliver(recognizer->finish());
+  }
+};
+
+OnlinePipeline::OnlinePipeline(drivers::Source& source, const RigConfig& rig,
+                               std::optional<OnlineRecognizer> recognizer, LiveOptions opts)
+    : impl_(std::make_unique<Impl>(source, rig, std::move(recognizer), std::move(opts))) {}
+
+OnlinePipeline::~OnlinePipeline() = default;
+
+void OnlinePipeline::add_sink(EventSink* sink) { impl_->sinks.push_back(sink); }
+
+void OnlinePipeline::stop() {
+  impl_->stopping = true;
+  impl_->source.stop();
+}
+
+LiveCounters OnlinePipeline::counters() const { return impl_->snapshot(); }
+
+LiveCounters OnlinePipeline::run() {
+  Impl& m = *impl_;
+  const double t0 = wall();
+  int nworkers = m.opts.cfg.live.feature_threads;
+  if (nworkers <= 0) nworkers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  m.workers_running = nworkers;
+  boost::asio::thread_pool pool(static_cast<size_t>(nworkers + 2));
+  std::exception_ptr failure;
+  std::mutex failure_mu;
+  auto guarded = [&](auto fn) {
+    return [&, fn] {
+      try {
+        fn();
+      } catch (...) {
+        std::lock_guard lock(failure_mu);
+        if (!failure) failure = std::current_exception();
+        m.source.stop();
+        m.frames.close();
+      }
+    };
+  };
+  boost::asio::post(pool, guarded([&] { m.ingest(); }));
+  for (int i = 0; i < nworkers; ++i) boost::asio::post(pool, guarded([&] { m.feature_worker(); }));
+  boost::asio::post(pool, guarded([&] { m.recognize(); }));
+  pool.join();
+  {
+    std::lock_guard lock(m.counters_mu);
+    m.c.wall_seconds = wall() - t0;
+  }
+  LiveCounters c = counters();
+  for (EventSink* s : m.sinks) s->close(c);
+  if (failure) std::rethrow_exception(failure);
+  return c;
+}
+
+}  // namespace bisector::recognizer

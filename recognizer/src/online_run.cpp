@@ -1,0 +1,96 @@
+// Wiring a source, the database and the sinks into one live run.
+#include <bisector/recognizer/online_run.h>
+
+#include <bisector/recognizer/online_setup.h>
+#include <bisector/recognizer/online_sinks.h>
+#include <bisector/replay/replay_source.h>
+#include <bisector/replay/sources.h>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <thread>
+
+namespace bisector::recognizer {
+
+OnlineRunResult run_online(const OnlineRunOptions& opts) {
+  auto src = replay::open_source(opts.source);
+  if (!src) throw BisectorError(src.error());
+  drivers::Source& source = **src;
+
+  OnlineRunResult result;
+  result.source_description = source.describe();
+  RigConfig rig;
+  if (!opts.rig_path.empty()) {
+    auto r = load_rig(opts.rig_path);
+    if (!r) throw BisectorError(r.error());
+    rig = *r;
+  } else if (auto r = source.rig()) {
+    rig = *r;
+  } else {
+    rig = default_rig();
+  }
+  if (auto* rs = dynamic_cast<replay::ReplaySource*>(&source))
+    for (const auto& a : rs->session().annotations) result.truth.push_back({a.label, a.start, a.end});
+
+  std::optional<OnlineRecognizer> rec;
+  if (!opts.db_path.empty()) {
+    auto setup = load_recognizer(opts.db_path, opts.cfg);
+    if (!setup) throw BisectorError(setup.error());
+    result.thresholds = setup->thresholds;
+    result.threshold_origin = setup->threshold_origin;
+    result.templates = setup->templates.size();
+    RecognizerOptions ro = opts.recognizer;
+    ro.min_duration = opts.cfg.recognizer.min_duration;
+    rec.emplace(std::move(setup->templates), setup->thresholds, opts.cfg, ro);
+  }
+
+  LiveOptions lo;
+  lo.cfg = opts.cfg;
+  lo.recognizer = opts.recognizer;
+  lo.record_path = opts.record_path;
+  OnlinePipeline pipeline(source, rig, std::move(rec), lo);
+
+  CollectSink collect;
+  pipeline.add_sink(&collect);
+  std::optional<ConsoleSink> console;
+  if (opts.console) pipeline.add_sink(&console.emplace(stdout, true));
+  std::optional<JsonLinesSink> json;
+  if (!opts.json_path.empty()) pipeline.add_sink(&json.emplace(opts.json_path, opts.json_features));
+  std::optional<DatabaseLogSink> dblog;
+  if (!opts.db_path.empty() && opts.log_to_db) pipeline.add_sink(&dblog.emplace(opts.db_path, opts.source));
+
+  // Ctrl-C and SIGTERM end the stream; every stage then drains and the files close cleanly.
+  std::optional<boost::asio::io_context> io;
+  std::optional<boost::asio::signal_set> signals;
+  std::thread signal_thread;
+  if (opts.handle_signals) {
+    io.emplace();
+    signals.emplace(*io, SIGINT, SIGTERM);
+    signals->async_wait([&](const boost::system::error_code& ec, int sig) {
+      if (ec) return;
+      spdlog::warn("signal {}: stopping, draining the pipeline", sig);
+      pipeline.stop();
+    });
+    signal_thread = std::thread([&] { io->run(); });
+  }
+  auto finish_signals = [&] {
+    if (!opts.handle_signals) return;
+    signals->cancel();
+    io->stop();
+    signal_thread.join();
+  };
+  try {
+    result.counters = pipeline.run();
+  } catch (...) {
+    finish_signals();
+    throw;
+  }
+  finish_signals();
+  result.events = std::move(collect.events);
+  return result;
+}
+
+}  // namespace bisector::recognizer

@@ -1,0 +1,150 @@
+// Console, JSON-lines and database sinks of the live pipeline.
+#include <bisector/recognizer/online_sinks.h>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+namespace bisector::recognizer {
+
+std::string event_json(const InteractionEvent& e) {
+  return fmt::format(
+      "{{\"type\":\"interaction\",\"label\":\"{}\",\"object\":\"{}\",\"start\":{:.4f},\"end\":{:.4f},"
+      "\"emitted_at\":{:.4f},\"distance\":{:.6g},\"score\":{:.4f},\"best_clip\":{},"
+      "\"start_frame\":{},\"end_frame\":{},\"keyframes\":{}}}",
+      e.label, e.object, e.start_time, e.end_time, e.emitted_at, e.distance, e.score, e.best_clip,
+      e.start_frame, e.end_frame, e.keyframes.size());
+}
+
+std::string counters_text(const LiveCounters& c) {
+  return fmt::format(
+      "samples {}  frames {} (invalid {}, held poses {}, rejected poses {})\n"
+      "features {} (invalid {}), decimated {}, dropped {}, key-frames {}, events {}\n"
+      "source resyncs {}, device frames lost {}\n"
+      "stream {:.2f} s in {:.2f} s wall ({:.1f}x real time)\n"
+      "latency sample->feature: median {:.1f} ms, p99 {:.1f} ms (n={})\n"
+      "latency key-frame->event: median {:.1f} ms, p99 {:.1f} ms (n={})",
+      c.samples, c.frames, c.invalid_frames, c.held_poses, c.rejected_poses, c.features,
+      c.invalid_features, c.decimated, c.dropped, c.keyframes, c.events, c.resyncs,
+      c.device_dropped_frames, c.stream_seconds, c.wall_seconds,
+      c.wall_seconds > 0 ? c.stream_seconds / c.wall_seconds : 0.0, c.feature_latency.p50_ms,
+      c.feature_latency.p99_ms, c.feature_latency.count, c.event_latency.p50_ms,
+      c.event_latency.p99_ms, c.event_latency.count);
+}
+
+// ---------------------------------------------------------------- console
+
+ConsoleSink::ConsoleSink(std::FILE* out, bool status_line)
+    : out_(out), status_(status_line && isatty(fileno(out))) {}
+
+void ConsoleSink::clear_status() {
+  if (status_shown_) std::fputs("\r\033[K", out_);
+  status_shown_ = false;
+}
+
+void ConsoleSink::on_event(const InteractionEvent& e) {
+  clear_status();
+  std::fprintf(out_, "[%8.2f s] %-10s %6.2f - %6.2f s  (object %s, score %.2f, best clip #%lld)\n",
+               e.emitted_at, e.label.c_str(), e.start_time, e.end_time,
+               e.object.empty() ? "?" : e.object.c_str(), e.score, static_cast<long long>(e.best_clip));
+  std::fflush(out_);
+}
+
+void ConsoleSink::on_tick(const Tick& t) {
+  if (!status_) return;
+  std::string cand = t.candidate ? fmt::format("{} {:.2f}", t.candidate->label, t.candidate->score) : "-";
+  std::fprintf(out_, "\r\033[K t=%7.2f s  best: %-18s  features %llu  key-frames %llu  dropped %llu",
+               t.stream_time, cand.c_str(), static_cast<unsigned long long>(t.counters.features),
+               static_cast<unsigned long long>(t.counters.keyframes),
+               static_cast<unsigned long long>(t.counters.dropped));
+  std::fflush(out_);
+  status_shown_ = true;
+}
+
+void ConsoleSink::close(const LiveCounters&) {
+  clear_status();
+  std::fflush(out_);
+}
+
+// ---------------------------------------------------------------- JSON lines
+
+JsonLinesSink::JsonLinesSink(const std::string& path, bool features) : features_(features) {
+  if (path == "-") {
+    f_ = stdout;
+  } else {
+    f_ = std::fopen(path.c_str(), "w");
+    if (!f_) throw BisectorError(Error{"cannot create JSON output", path, {}, {}});
+    own_ = true;
+  }
+}
+
+JsonLinesSink::~JsonLinesSink() {
+  if (own_ && f_) std::fclose(f_);
+}
+
+void JsonLinesSink::on_event(const InteractionEvent& e) {
+  std::fprintf(f_, "%s\n", event_json(e).c_str());
+  std::fflush(f_);
+}
+
+void JsonLinesSink::on_feature(const pipeline::FrameFeature& f) {
+  if (!features_) return;
+  std::fprintf(f_,
+               "{\"type\":\"feature\",\"time\":%.4f,\"frame\":%llu,\"valid\":%s,\"ridges\":%d,"
+               "\"ibs_area\":%.5f,\"body_sites\":%d,\"culled\":%d}\n",
+               f.time, static_cast<unsigned long long>(f.frame_no), f.valid ? "true" : "false",
+               f.ibs.ridges, f.ibs.area, f.ibs.body_sites, f.ibs.culled_sites);
+}
+
+void JsonLinesSink::close(const LiveCounters& c) {
+  std::fprintf(f_,
+               "{\"type\":\"summary\",\"samples\":%llu,\"frames\":%llu,\"features\":%llu,"
+               "\"decimated\":%llu,\"dropped\":%llu,\"keyframes\":%llu,\"events\":%llu,"
+               "\"stream_seconds\":%.3f,\"wall_seconds\":%.3f,\"feature_latency_p50_ms\":%.2f,"
+               "\"feature_latency_p99_ms\":%.2f}\n",
+               static_cast<unsigned long long>(c.samples), static_cast<unsigned long long>(c.frames),
+               static_cast<unsigned long long>(c.features), static_cast<unsigned long long>(c.decimated),
+               static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.keyframes),
+               static_cast<unsigned long long>(c.events), c.stream_seconds, c.wall_seconds,
+               c.feature_latency.p50_ms, c.feature_latency.p99_ms);
+  std::fflush(f_);
+  if (own_) {
+    std::fclose(f_);
+    f_ = nullptr;
+    own_ = false;
+  }
+}
+
+// ---------------------------------------------------------------- database
+
+DatabaseLogSink::DatabaseLogSink(std::string db_path, std::string source_name)
+    : path_(std::move(db_path)), source_(std::move(source_name)) {}
+
+void DatabaseLogSink::on_event(const InteractionEvent& e) {
+  if (!db_) {
+    auto d = Database::open(path_);
+    if (!d) {
+      spdlog::error("interaction log: {}", d.error().to_string());
+      return;
+    }
+    db_.emplace(std::move(d).value());
+  }
+  LoggedInteraction li;
+  li.label = e.label;
+  li.start = e.start_time;
+  li.end = e.end_time;
+  li.score = e.distance;
+  li.best_clip = e.best_clip;
+  li.source = source_;
+  li.frame_begin = static_cast<int64_t>(e.start_frame);
+  li.frame_end = static_cast<int64_t>(e.end_frame);
+  for (const auto& k : e.keyframes) li.keyframes.push_back(k.feature);
+  auto id = db_->log_interaction(li);
+  if (!id) {
+    spdlog::error("interaction log: {}", id.error().to_string());
+    return;
+  }
+  ids_.push_back(*id);
+}
+
+}  // namespace bisector::recognizer

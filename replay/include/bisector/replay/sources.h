@@ -1,0 +1,32 @@
+// Opening any sample source from a spec string ("replay:FILE?factor=1", later hardware):
+// the one place the CLI and tests turn a --source argument into a drivers::Source.
+#pragma once
+
+#include <bisector/drivers/source.h>
+#include <bisector/result.h>
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace bisector::replay {
+
+/// One kind of source: the spec prefix that selects it and how to open it.
+struct SourceKind {
+  std::string_view prefix;  ///< e.g. "replay:"; a spec selects the first kind it starts with
+  std::string_view usage;   ///< one line for --help: "replay:FILE[?factor=F&start=S&...]"
+  Result<std::unique_ptr<drivers::Source>> (*open)(const std::string& spec);
+};
+
+/// The explicit table of source kinds (sources.cpp), in --help order.
+const std::vector<SourceKind>& source_kinds();
+
+/// Opens `spec` through the table. A spec without a known prefix that names an existing file
+/// is replayed. Errors name the spec and list the known prefixes.
+Result<std::unique_ptr<drivers::Source>> open_source(const std::string& spec);
+
+/// The usage lines of every kind, one per line (for --help texts).
+std::string source_usage();
+
+}  // namespace bisector::replay

@@ -1,0 +1,132 @@
+// The synthetic labelled interaction dataset: clip specifications, the generator (procedural
+// body motion + object physics + sensor realism -> a Session), the paper's 185-clip dataset
+// with its manifest, and long continuous sessions for the online recognizer.
+// docs/synthetic-dataset.md describes the motion model, the classes and the (object, class)
+// table.
+#pragma once
+
+#include <bisector/replay/session.h>
+#include <bisector/replay/synth_body.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace bisector::replay::synth {
+
+/// The paper's four classes plus "others".
+enum class InteractionClass : uint8_t { pick_up = 0, put_down, hold, step_over, other };
+inline constexpr int kClassCount = 5;
+/// "pick_up", "put_down", "hold", "step_over", "other" (the annotation labels).
+std::string_view class_label(InteractionClass c);
+/// The class of a label; throws BisectorError for an unknown one.
+InteractionClass class_from_label(std::string_view label);
+
+/// How the sensors misbehave (magnetic trackers: noise, dropouts, distortion flags).
+struct SensorRealism {
+  double position_sigma = 0.0006;   ///< m, per axis (about 1 mm of 3-D error)
+  double angle_sigma_deg = 0.12;    ///< per axis (about 0.2 deg of 3-D error)
+  double dropout_rate = 0.03;       ///< dropout bursts per sensor per second
+  double dropout_frames = 3.0;      ///< mean burst length, frames
+  double distortion_rate = 0.015;   ///< distortion episodes per sensor per second
+  double distortion_seconds = 0.3;  ///< mean episode length
+  double distortion_bias = 0.004;   ///< m, extra position error while distorted
+};
+
+/// Everything that determines one clip (the same spec gives the same bytes).
+struct ClipSpec {
+  std::string id = "clip_000";
+  InteractionClass cls = InteractionClass::pick_up;
+  std::string object = "box";
+  std::string variant;             ///< motion variant ("floor", "carry_front", "sit", ...)
+  SubjectSpec subject;
+  double speed = 1.0;              ///< 0.7..1.4: durations are divided by it
+  double amplitude = 1.0;          ///< 0.8..1.2: how far, high or wide the motion goes
+  double start_yaw_deg = 0.0;      ///< initial heading in the world
+  double approach_deg = 0.0;       ///< bearing of the interaction stance from that heading
+  double approach_dist = 0.0;      ///< m walked to the stance (0: already there)
+  double object_offset = 0.0;      ///< m, sideways offset of the object from straight ahead
+  double object_spin_deg = 0.0;    ///< extra yaw of a round or two-fold symmetric object
+  bool two_hands = true;           ///< two-handed grasp (forced by the object where needed)
+  bool squat = false;              ///< squat (knees) instead of bending (back)
+  bool on_table = false;           ///< the object rests on a table top (small objects)
+  double rate = 120.0;             ///< Hz
+  uint64_t seed = 1;               ///< sensor noise and small motion variations
+  SensorRealism realism;
+};
+
+/// A generated clip: the session (header, samples, annotations) and the true per-frame state.
+struct SynthClip {
+  ClipSpec spec;
+  Session session;
+  std::vector<FrameTruth> truth;   ///< one per device frame
+  double max_penetration = 0.0;    ///< m, the generator's own check (bone axes vs object)
+  int attempts = 1;                ///< plans tried until the motion was collision-free
+};
+
+/// Generates one clip in memory. Throws BisectorError for an unknown object or variant.
+SynthClip simulate_clip(const ClipSpec& spec);
+/// Just the session of simulate_clip().
+Session generate_clip(const ClipSpec& spec);
+/// Writes a session with SessionWriter (header, samples, annotations).
+void write_session(const std::string& path, const Session& s);
+
+/// One (object, class) cell of the default dataset's assignment table.
+struct TableCell {
+  std::string object;
+  InteractionClass cls;
+  int count;
+};
+/// The table: its rows sum to Table 1's per-object counts, its columns to the paper's
+/// per-class counts (39 / 33 / 34 / 18 / 61), 185 in all.
+const std::vector<TableCell>& dataset_table();
+/// The motion variants a class offers for an object (cycled through by the dataset).
+std::vector<std::string> variants_for(const std::string& object, InteractionClass cls);
+
+/// The clips of the default dataset: n = 185 gives exactly the table; fewer takes an evenly
+/// spread subset, more repeats the table with fresh parameters.
+std::vector<ClipSpec> default_dataset_specs(uint64_t seed = 1, int n = 185, double rate = 120.0);
+
+struct DatasetOptions {
+  uint64_t seed = 1;
+  int clips = 185;
+  double rate = 120.0;
+  int threads = 2;  ///< worker threads (the output does not depend on it)
+};
+
+/// One manifest row.
+struct ManifestRow {
+  ClipSpec spec;
+  std::string file;     ///< session file name, relative to the dataset directory
+  double duration = 0;  ///< s
+  double segment_start = 0, segment_end = 0;
+  size_t samples = 0;
+};
+struct DatasetReport {
+  std::vector<ManifestRow> rows;
+  double session_seconds = 0;  ///< recorded time generated
+  uint64_t bytes = 0;
+};
+/// Writes dir/<id>.bsn for every clip, dir/manifest.tsv and dir/manifest.json.
+/// `progress(done, total)` is called from the calling thread.
+DatasetReport generate_dataset(const std::string& dir, const DatasetOptions& opts,
+                               const std::function<void(int, int)>& progress = {});
+std::string manifest_tsv(const std::vector<ManifestRow>& rows);
+std::string manifest_json(const std::vector<ManifestRow>& rows);
+
+/// Long sessions: several interactions with one object, with idle standing and walking
+/// between them; the object stays where it was put. Annotations hold the true segments.
+struct ContinuousOptions {
+  uint64_t seed = 1;
+  int sessions = 1;
+  int interactions = 6;  ///< per session
+  double rate = 120.0;
+  std::string object;    ///< empty: a different object per session
+};
+SynthClip simulate_continuous(const ContinuousOptions& opts, int session_index);
+/// Writes dir/continuous_<k>.bsn and dir/continuous.tsv (the segments). Returns the paths.
+std::vector<std::string> generate_continuous(const std::string& dir, const ContinuousOptions& opts);
+
+}  // namespace bisector::replay::synth

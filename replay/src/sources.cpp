@@ -1,0 +1,62 @@
+// The table of source kinds behind open_source(). Register kinds here explicitly (no static
+// constructors): one row per spec prefix.
+#include <bisector/drivers/open.h>
+#include <bisector/replay/replay_source.h>
+#include <bisector/replay/sources.h>
+
+#include <filesystem>
+
+namespace bisector::replay {
+namespace {
+
+Result<std::unique_ptr<drivers::Source>> open_replay_kind(const std::string& spec) {
+  auto r = open_replay(spec);
+  if (!r.ok()) return r.error();
+  return std::unique_ptr<drivers::Source>(std::move(r.value()));
+}
+
+}  // namespace
+
+const std::vector<SourceKind>& source_kinds() {
+  // @@source-table@@ -- one row per spec prefix; hardware drivers add theirs below replay:
+  // (their open functions live in drivers/, declared in a drivers header included above).
+  static const std::vector<SourceKind> kinds = {
+      {"replay:",
+       "replay:FILE[?factor=F&start=S&end=E&loop=1]  a recorded session (factor 1 real time, "
+       "0 as fast as possible; start/end in s into the recording)",
+       &open_replay_kind},
+      {"polhemus-usb", "polhemus-usb[:SERIAL]  a Polhemus Liberty/Patriot/Latus on USB (vendor 0f44)",
+       &drivers::open_polhemus_usb_spec},
+      {"polhemus-serial:", "polhemus-serial:PORT[?baud=115200]  a Polhemus on RS-232 (/dev/ttyUSB0)",
+       &drivers::open_polhemus_serial_spec},
+      {"polhemus-raw:", "polhemus-raw:FILE[?factor=F]  a raw byte dump of a Polhemus (offline)",
+       &drivers::open_polhemus_raw_spec},
+      {"can:", "can:IFACE[?candump=LOG]  the CAN sensor hub on SocketCAN (candump= also logs frames)",
+       &drivers::open_can_spec},
+      {"candump:", "candump:FILE[?factor=F]  a can-utils candump -l log of the CAN hub (offline)",
+       &drivers::open_candump_spec},
+  };
+  return kinds;
+}
+
+Result<std::unique_ptr<drivers::Source>> open_source(const std::string& spec) {
+  for (const SourceKind& k : source_kinds())
+    if (spec.rfind(k.prefix, 0) == 0) return k.open(spec);
+  // A bare path (no "kind:" prefix, or a path that merely contains ':') is a session file.
+  std::error_code ec;
+  const auto q = spec.rfind('?');
+  const std::string file = q == std::string::npos ? spec : spec.substr(0, q);
+  if (std::filesystem::is_regular_file(file, ec)) return open_replay_kind("replay:" + spec);
+  std::string known;
+  for (const SourceKind& k : source_kinds()) known += (known.empty() ? "" : ", ") + std::string(k.prefix);
+  return Error{"unknown source (known kinds: " + known + "; or the path of a session file)",
+               spec, {}, {}};
+}
+
+std::string source_usage() {
+  std::string s;
+  for (const SourceKind& k : source_kinds()) s += std::string(k.usage) + "\n";
+  return s;
+}
+
+}  // namespace bisector::replay

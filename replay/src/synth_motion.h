@@ -1,0 +1,70 @@
+// The interaction motions: each variant places the object relative to the subject's stance
+// and performs the interaction from there with a ScriptBuilder, recording its segment.
+#pragma once
+
+#include "synth_builder.h"
+
+#include <bisector/replay/synth.h>
+
+namespace bisector::replay::synth {
+
+/// The state a motion works on (carried across interactions in continuous sessions).
+struct MotionCtx {
+  ScriptBuilder& b;
+  const ObjectModel& obj;
+  ClipSpec spec;
+  Rng& rng;
+  bool held = false;
+  Pose obj_world;                              ///< where the object is (rest) or was
+  std::array<std::optional<Pose>, 2> hio;      ///< hand-in-object of the holding hands
+  int carrier = kRight;                        ///< the hand the object moves with
+  int dom = kRight;                            ///< dominant hand
+  double spin = 0.0;                           ///< object yaw relative to the stance
+  double slack = 0.0;                          ///< extra clearance (grows on retries)
+};
+
+/// One interaction variant.
+struct MotionVariant {
+  std::string name;
+  InteractionClass cls;
+  bool starts_held = false;
+  /// Object pose in the stance frame (heading frame where the interaction starts), for
+  /// variants that start with the object at rest. Also sets ctx.spin.
+  std::function<Pose(MotionCtx&)> placement;
+  /// For variants that start holding: puts the object in the hands at the current time.
+  std::function<void(MotionCtx&)> setup_held;
+  /// Performs the interaction from the stance (records its segment).
+  std::function<void(MotionCtx&)> perform;
+};
+
+/// The variant `name` for `object`; throws BisectorError if there is none.
+const MotionVariant& motion_variant(const std::string& name);
+
+// Building blocks shared by the motions (synth_motion_common.cpp).
+/// Surface point hit by a ray from `origin` along `dir` (world), with the outward normal.
+std::optional<Grasp> ray_hit(const ObjectModel& m, const Pose& obj, const Eigen::Vector3d& origin,
+                             const Eigen::Vector3d& dir, double max_dist = 2.0);
+/// Extent of the object's footprint along the stance's forward axis for a relative yaw.
+double depth_along(const ObjectModel& m, double spin);
+/// An upper-body pose (pelvis lowered, back bent) from which the wrists reach `targets`.
+UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat);
+/// The hands' grasp poses (hand-in-object) for a pick, per the spec and the object.
+std::array<std::optional<Pose>, 2> grasp_hands(MotionCtx& c, bool two);
+/// Where a held object goes in front of the body (world pose at the current heading).
+Pose carry_front_pose(MotionCtx& c);
+/// Puts the object in the hands at `obj` at the current time, as the first object phase.
+void start_held(MotionCtx& c, const Pose& obj, const std::array<std::optional<Pose>, 2>& hio);
+/// Adds an attached phase (the object moves with the carrier; other holding hands stay on it).
+void attach(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio,
+            ObjectState state = ObjectState::held);
+/// Adds a rest phase where the object was left.
+void release(MotionCtx& c);
+/// Reaches, grasps and lifts the resting object to the front carry pose.
+void do_pick(MotionCtx& c, bool two, bool lift_to_carry = true);
+/// Lowers the held object to `target` (world), lets go and stands up.
+void do_place(MotionCtx& c, const Pose& target);
+/// Object pose of the stance frame at forward distance `fwd`, side offset, height, yaw.
+Pose stance_object(double fwd, double left, double z, double yaw);
+double body_radius(const RigConfig& rig);
+
+}  // namespace bisector::replay::synth

@@ -1,0 +1,246 @@
+// Building blocks of the motions: ray casts onto objects, reach poses, grasping, carrying,
+// picking up and putting down.
+#include "synth_motion.h"
+
+#include <bisector/result.h>
+
+namespace bisector::replay::synth {
+
+using Eigen::AngleAxisd;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+std::optional<Grasp> ray_hit(const ObjectModel& m, const Pose& obj, const Vector3d& origin,
+                             const Vector3d& dir_w, double max_dist) {
+  const Pose inv = obj.inverse();
+  const Vector3d o = inv.apply(origin), d = (inv.orientation * dir_w).normalized();
+  double t = 0;
+  while (t < max_dist) {
+    const Vector3d p = o + d * t;
+    const double s = object_sdf(m, p);
+    if (s < 0.001) {
+      const double e = 1e-4;
+      Vector3d n(object_sdf(m, p + Vector3d(e, 0, 0)) - object_sdf(m, p - Vector3d(e, 0, 0)),
+                 object_sdf(m, p + Vector3d(0, e, 0)) - object_sdf(m, p - Vector3d(0, e, 0)),
+                 object_sdf(m, p + Vector3d(0, 0, e)) - object_sdf(m, p - Vector3d(0, 0, e)));
+      if (n.norm() < 1e-12) n = -d;
+      Grasp g;
+      g.point = p;
+      g.normal = n.normalized();
+      return g;
+    }
+    t += std::max(s, 0.002);
+  }
+  return std::nullopt;
+}
+
+double depth_along(const ObjectModel& m, double spin) {
+  return std::abs(std::cos(spin)) * m.half_extent.x() + std::abs(std::sin(spin)) * m.half_extent.y();
+}
+
+double body_radius(const RigConfig& rig) { return rig.bone(Bone::torso).radius; }
+
+Pose stance_object(double fwd, double left, double z, double yaw) {
+  return {Vector3d(fwd, left, z), Quaterniond(AngleAxisd(yaw, Vector3d::UnitZ()))};
+}
+
+UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat) {
+  ScriptBuilder& b = c.b;
+  const double stand = b.stand_height(), ankle = b.ankle_z();
+  const double leg = b.rig().bone(Bone::left_thigh).length + b.rig().bone(Bone::left_shin).length;
+  const double reach = b.arm_reach();
+  UpperKey best = b.standing();
+  best.hand = b.pose().hand;
+  double best_excess = 1e9;
+  for (int i = 0; i <= 40; ++i) {
+    const double q = i / 40.0;
+    UpperKey k = best;
+    if (squat) {
+      k.pelvis = Vector3d(-0.10 * q, 0, stand - 0.02 - q * (stand - ankle - 0.36 * leg));
+      k.spine = Vector3d((10 + 45 * q) * M_PI / 180, 0, 0);
+    } else {
+      const double bend = 115 * q * M_PI / 180;
+      k.pelvis = Vector3d(-0.14 * std::sin(bend), 0, stand - 0.02 - 0.10 * q);
+      k.spine = Vector3d(bend, 0, 0);
+    }
+    k.head = 0.15 + 0.35 * q;
+    double excess = 0;
+    for (const auto& [side, w] : targets) {
+      const double d = (w.position - b.shoulder(k, side)).norm();
+      excess = std::max(excess, d - 0.93 * reach);
+    }
+    if (excess <= 0) return k;
+    if (excess < best_excess) {
+      best_excess = excess;
+      best = k;
+    }
+  }
+  return best;
+}
+
+std::array<std::optional<Pose>, 2> grasp_hands(MotionCtx& c, bool two) {
+  two = (two && !c.obj.one_handed_only) || c.obj.two_handed_only;
+  if (c.obj.name == "rifle" && c.spec.variant != "aim") two = false;  // carried by the grip
+  std::array<std::optional<Pose>, 2> hio;
+  const bool lefty = c.spec.subject.left_handed;
+  for (int side = 0; side < 2; ++side) {
+    if (!two && side != c.dom) continue;
+    hio[side] = hand_in_object(grasp_for(c.obj, two, side, lefty, c.spin), side, c.b.rig());
+  }
+  return hio;
+}
+
+Pose carry_front_pose(MotionCtx& c) {
+  ScriptBuilder& b = c.b;
+  const UpperKey st = b.standing();
+  const Pose H = b.heading_frame();
+  const double depth = depth_along(c.obj, c.spin);
+  const double reach = b.arm_reach();
+  const int n_hands = (c.hio[0] ? 1 : 0) + (c.hio[1] ? 1 : 0);
+  const double side = n_hands == 2 ? 0.0 : (c.dom == kLeft ? 0.10 : -0.10);
+  double gz = 0;
+  for (int s = 0; s < 2; ++s)
+    if (c.hio[s]) gz = std::max(gz, c.hio[s]->position.z());
+  Pose best;
+  double best_excess = 1e9;
+  const double fwd0 = body_radius(b.rig()) + 0.06 + depth + c.slack;
+  for (int iz = 0; iz <= 12; ++iz)
+    for (int ix = 0; ix <= 4; ++ix) {
+      const double z = st.pelvis.z() + 0.05 + 0.035 * iz - gz;
+      if (z < 0.08) continue;
+      const Pose obj = H * stance_object(fwd0 + 0.03 * ix, side, z, c.spin);
+      double excess = 0;
+      for (int s = 0; s < 2; ++s)
+        if (c.hio[s])
+          excess = std::max(excess, ((obj * *c.hio[s]).position - b.shoulder(st, s)).norm() - 0.9 * reach);
+      if (excess <= 0) return obj;
+      if (excess < best_excess) {
+        best_excess = excess;
+        best = obj;
+      }
+    }
+  return best;
+}
+
+void start_held(MotionCtx& c, const Pose& obj, const std::array<std::optional<Pose>, 2>& hio) {
+  c.hio = hio;
+  c.held = true;
+  c.carrier = hio[c.dom] ? c.dom : 1 - c.dom;
+  c.b.object_to(obj, hio);
+  c.b.mark();
+  ObjectPhase p;
+  p.mode = ObjectPhase::Mode::attached;
+  p.bone = hand_bone(c.carrier);
+  p.offset_given = true;
+  p.object_in_bone = hio[c.carrier]->inverse();
+  for (int s = 0; s < 2; ++s) {
+    if (!hio[s]) continue;
+    p.holders |= holder_bit(hand_bone(s));
+    if (s != c.carrier) {
+      p.hand_on[s] = true;
+      p.hand_in_object[s] = *hio[s];
+    }
+  }
+  p.state = ObjectState::held;
+  c.b.add_phase(p);
+  c.obj_world = obj;
+}
+
+void attach(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, ObjectState state) {
+  c.hio = hio;
+  c.held = true;
+  c.carrier = hio[c.dom] ? c.dom : 1 - c.dom;
+  ObjectPhase p;
+  p.mode = ObjectPhase::Mode::attached;
+  p.bone = hand_bone(c.carrier);
+  for (int s = 0; s < 2; ++s) {
+    if (!hio[s]) continue;
+    p.holders |= holder_bit(hand_bone(s));
+    if (s != c.carrier) {
+      p.hand_on[s] = true;
+      p.hand_in_object[s] = *hio[s];
+    }
+  }
+  p.state = state;
+  c.b.add_phase(p);
+}
+
+void release(MotionCtx& c) {
+  ObjectPhase p;
+  p.mode = ObjectPhase::Mode::rest;
+  p.rest_from_previous = true;
+  c.b.add_phase(p);
+  c.held = false;
+  c.hio = {};
+}
+
+namespace {
+// A hand pose backed off from its grasp along the surface normal and up; a hand under a
+// surface backs off towards the body and down instead.
+Pose backed_off(const Pose& wrist, int side, double away, double up, const Vector3d& fwd) {
+  const Vector3d x = wrist.orientation * Vector3d::UnitX();
+  const Vector3d n = side == kRight ? x : Vector3d(-x);
+  if (n.z() < -0.5) return {wrist.position - fwd * (away + 0.08) - Vector3d(0, 0, 0.04), wrist.orientation};
+  return {wrist.position + n * away + Vector3d(0, 0, up), wrist.orientation};
+}
+}  // namespace
+
+void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
+  ScriptBuilder& b = c.b;
+  const auto hio = grasp_hands(c, two);
+  std::vector<std::pair<int, Pose>> targets;
+  for (int s = 0; s < 2; ++s)
+    if (hio[s]) targets.push_back({s, c.obj_world * *hio[s]});
+  const bool squat = c.spec.squat;
+  UpperKey rp = reach_pose(c, targets, squat);
+  if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
+  rp.hand = b.pose().hand;
+  b.pose() = rp;
+  for (const auto& [s, w] : targets) b.hand_to(s, backed_off(w, s, 0.07, 0.06, b.heading_frame().orientation * Vector3d::UnitX()));
+  b.key(0.75 * std::sqrt(c.spec.amplitude));
+  for (const auto& [s, w] : targets) b.hand_to(s, w);
+  b.key(0.3);
+  b.hold(0.12);
+  attach(c, hio);
+  if (!lift_to_carry) return;
+  const Pose carry = carry_front_pose(c);
+  UpperKey st = b.standing();
+  st.hand = b.pose().hand;
+  b.pose() = st;
+  b.object_to(carry, hio);
+  b.key(0.85);
+  if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.02, 0.0, 0.35);
+  c.obj_world = carry;
+}
+
+void do_place(MotionCtx& c, const Pose& target) {
+  ScriptBuilder& b = c.b;
+  const auto hio = c.hio;
+  std::vector<std::pair<int, Pose>> targets;
+  for (int s = 0; s < 2; ++s)
+    if (hio[s]) targets.push_back({s, target * *hio[s]});
+  const bool squat = c.spec.squat;
+  UpperKey rp = reach_pose(c, targets, squat);
+  if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
+  rp.hand = b.pose().hand;
+  b.pose() = rp;
+  Pose above = target;
+  above.position.z() += 0.07;
+  b.object_to(above, hio);
+  b.key(0.8 * std::sqrt(c.spec.amplitude));
+  b.object_to(target, hio);
+  b.key(0.3);
+  b.hold(0.1);
+  release(c);
+  c.obj_world = target;
+  for (const auto& [s, w] : targets) b.hand_to(s, backed_off(w, s, 0.08, 0.05, b.heading_frame().orientation * Vector3d::UnitX()));
+  b.key(0.3);
+  UpperKey st = b.standing();
+  st.hand = b.pose().hand;
+  for (int s = 0; s < 2; ++s) st.hand[s].w = 0;
+  b.pose() = st;
+  b.key(0.8);
+  if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.02, 0.0, 0.35);
+}
+
+}  // namespace bisector::replay::synth

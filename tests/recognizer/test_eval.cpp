@@ -1,0 +1,90 @@
+// The evaluation on tiny datasets whose average precision is worked out by hand.
+#include <bisector/recognizer/eval.h>
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace bisector;
+using namespace bisector::recognizer;
+
+TEST_CASE("average precision and interpolated precision of one ranking", "[eval]") {
+  // Relevant at ranks 1 and 3 of 2: AP = (1/1 + 2/3) / 2.
+  auto s = score_ranking({true, false, true, false}, 2);
+  CHECK(s.ap == Approx((1.0 + 2.0 / 3.0) / 2.0));
+  REQUIRE(s.precision.size() == kRecallLevels);
+  CHECK(s.precision[0] == Approx(1.0));   // recall 0
+  CHECK(s.precision[10] == Approx(1.0));  // recall 0.5: reached at rank 1
+  CHECK(s.precision[11] == Approx(2.0 / 3.0));
+  CHECK(s.precision[20] == Approx(2.0 / 3.0));
+  // A relevant item never retrieved counts as precision 0 in the mean.
+  s = score_ranking({true, false, true}, 3);
+  CHECK(s.ap == Approx((1.0 + 2.0 / 3.0) / 3.0));
+  CHECK(s.precision[20] == 0.0);
+  CHECK(score_ranking({false, false}, 0).ap == 0.0);
+}
+
+TEST_CASE("leave-one-out over a hand-made distance matrix", "[eval]") {
+  // Clips: 0, 1 pick_up; 2, 3 hold; 4 a distractor.
+  const std::vector<std::string> labels = {"pick_up", "pick_up", "hold", "hold", "other:wave"};
+  DistanceMatrix d(5, std::vector<double>(5, 0.0));
+  auto set = [&](int i, int j, double v) { d[i][j] = d[j][i] = v; };
+  set(0, 1, 0.1), set(0, 2, 0.5), set(0, 3, 0.6), set(0, 4, 0.05);
+  set(1, 2, 0.2), set(1, 3, 0.7), set(1, 4, 0.9);
+  set(2, 3, 0.3), set(2, 4, 0.8), set(3, 4, 0.4);
+  const auto r = evaluate_distances("test", d, labels);
+  // Query 0 ranks 4, 1, 2, 3: its one relevant clip at rank 2, AP 1/2. Query 1 ranks 0 first:
+  // AP 1. Query 2 ranks 1, 3, ...: AP 1/2. Query 3 ranks 2 first: AP 1.
+  REQUIRE(r.classes.size() == 4);
+  CHECK(r.classes[0].label == "pick_up");
+  CHECK(r.classes[0].queries == 2);
+  CHECK(r.classes[0].ap == Approx(0.75));
+  CHECK(r.classes[2].label == "hold");
+  CHECK(r.classes[2].queries == 2);
+  CHECK(r.classes[2].ap == Approx(0.75));
+  CHECK(r.classes[1].queries == 0);  // no put_down clips: left out of the mean
+  CHECK(r.classes[3].queries == 0);
+  CHECK(r.map == Approx(0.75));
+  CHECK(r.classes[0].precision[0] == Approx(0.75));
+  CHECK(r.classes[0].precision[20] == Approx(0.75));
+  CHECK(r.clips == 5);
+}
+
+TEST_CASE("equal distances rank by clip order", "[eval]") {
+  const std::vector<std::string> labels = {"step_over", "other", "step_over"};
+  DistanceMatrix d(3, std::vector<double>(3, 1.0));
+  // Query 0: clips 1 and 2 tie; 1 (a distractor) comes first: AP 1/2. Query 2: 0 first: AP 1.
+  const auto r = evaluate_distances("ties", d, labels);
+  CHECK(r.classes[3].ap == Approx(0.75));
+  CHECK(r.map == Approx(0.75));
+}
+
+TEST_CASE("distance matrix, summary and plots", "[eval]") {
+  const auto m = make_method("pos", PipelineConfig{});
+  auto vec = [&](float v) { return std::vector<float>(m->dim(), v); };
+  const std::vector<Sequence> clips = {Sequence::from({vec(0), vec(1)}),
+                                       Sequence::from({vec(0), vec(0.9f), vec(1)}),
+                                       Sequence::from({vec(3), vec(2)})};
+  const auto d = distance_matrix(*m, clips, 0.0, 2);
+  REQUIRE(d.size() == 3);
+  CHECK(d[0][0] == 0.0);
+  CHECK(d[0][2] == d[2][0]);
+  CHECK(d[1][2] == Approx(sequence_distance(*m, clips[1], clips[2])));
+  const std::vector<std::string> labels = {"hold", "hold", "pick_up"};
+  const auto r = evaluate_distances("pos", d, labels);
+  CHECK(r.classes[2].ap == Approx(1.0));
+  const std::string dir = std::string(BISECTOR_TEST_TMP) + "/eval_out";
+  std::filesystem::remove_all(dir);
+  REQUIRE(write_eval_summary(dir, {r}, "tiny").ok());
+  std::ifstream md(dir + "/summary.md");
+  std::stringstream ss;
+  ss << md.rdbuf();
+  CHECK(ss.str().find("| pos | 3 | 1.000 |") != std::string::npos);
+  REQUIRE(write_pr_plot(dir + "/pr.png", {r, r}).ok());
+  REQUIRE(write_matrix_plot(dir + "/m.png", "pos", d, labels).ok());
+  for (const char* f : {"/pr.png", "/m.png", "/summary.json"})
+    CHECK(std::filesystem::file_size(dir + f) > 100);
+  CHECK_FALSE(write_pr_plot("/nonexistent-dir/x.png", {r}).ok());
+}
