@@ -23,11 +23,13 @@ namespace fs = std::filesystem;
 struct DemoArgs {
   std::string dir = "bisector-demo";
   bool fast = false;
-  int clips = 185;
-  double rate = 60.0;
-  int interactions = 6;
-  uint64_t seed = 7;
-  double feature_rate = 20.0;
+  // Sized for the README's 5-minute budget on 2 cores: indexing costs one IBS per frame, so the
+  // database holds an evenly spread 40 of the 185 clips at 30 Hz (--clips 185 for all of them).
+  int clips = 40;
+  double rate = 30.0;
+  int interactions = 4;
+  uint64_t seed = 3;
+  double feature_rate = 10.0;
 };
 
 /// Runs another subcommand of this binary (the same one), so each step is what a user types.
@@ -62,7 +64,7 @@ int demo(const DemoArgs& a) {
   }
 
   std::cout << "== 2. interaction database " << db << "\n";
-  run_self("index '" + dataset.string() + "' -o '" + db.string() + "'");
+  run_self("index '" + dataset.string() + "' -o '" + db.string() + "' --methods multi_pfh --rate " + fmt::format("{}", a.feature_rate));
 
   std::cout << "== 3. a continuous session with " << a.interactions << " interactions\n";
   std::vector<std::string> files;
