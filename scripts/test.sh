@@ -19,7 +19,7 @@ if [ "${1:-}" != "--quick" ]; then
     -DCMAKE_BUILD_TYPE=RelWithDebInfo || asan_ok=0
   if [ $asan_ok = 1 ]; then
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      timeout 2400 ctest --test-dir "$root/build-asan" -j "$jobs" --output-on-failure --timeout 300 -LE slow || asan_ok=0
+      timeout 1200 ctest --test-dir "$root/build-asan" -j "$jobs" --output-on-failure --timeout 300 -LE slow || asan_ok=0
   fi
   if [ $asan_ok = 0 ]; then
     echo "!! the sanitizer pass FAILED (see above)"
