@@ -13,6 +13,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <iostream>
 
 namespace bisector::apps {
@@ -23,11 +25,13 @@ namespace fs = std::filesystem;
 struct DemoArgs {
   std::string dir = "bisector-demo";
   bool fast = false;
-  // Sized for the README's 5-minute budget on 2 cores: indexing costs one IBS per frame, so the
-  // database holds an evenly spread 40 of the 185 clips at 30 Hz (--clips 185 for all of them).
-  int clips = 40;
+  // Sized for the README's 5-minute budget on 2 cores: the whole 185-clip table is generated
+  // (seconds), and the database indexes the clips of the session's object (indexing costs one
+  // IBS per frame), as a rig with that object on it would use.
+  int clips = 185;
   double rate = 30.0;
-  int interactions = 4;
+  std::string object = "box";
+  int interactions = 6;
   uint64_t seed = 3;
   double feature_rate = 10.0;
 };
@@ -64,7 +68,25 @@ int demo(const DemoArgs& a) {
   }
 
   std::cout << "== 2. interaction database " << db << "\n";
-  run_self("index '" + dataset.string() + "' -o '" + db.string() + "' --methods multi_pfh --rate " + fmt::format("{}", a.feature_rate));
+  // The clips of the demo's object, from the manifest (id, file, class, object, ...).
+  std::string inputs;
+  {
+    std::ifstream man(dataset / "manifest.tsv");
+    std::string line;
+    int n = 0;
+    while (std::getline(man, line)) {
+      std::vector<std::string> col;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, '\t');) col.push_back(c);
+      if (col.size() > 3 && col[3] == a.object) {
+        inputs += " '" + (dataset / col[1]).string() + "'";
+        ++n;
+      }
+    }
+    if (n == 0) throw BisectorError("the dataset has no clips of the object '" + a.object + "'");
+    std::cout << fmt::format("  {} clips of the object '{}'\n", n, a.object);
+  }
+  run_self("index" + inputs + " -o '" + db.string() + "' --methods multi_pfh --rate " + fmt::format("{}", a.feature_rate));
 
   std::cout << "== 3. a continuous session with " << a.interactions << " interactions\n";
   std::vector<std::string> files;
@@ -77,6 +99,7 @@ int demo(const DemoArgs& a) {
     c.sessions = 1;
     c.interactions = a.interactions;
     c.rate = 120.0;
+    c.object = a.object;
     files = replay::synth::generate_continuous(cont.string(), c);
   }
   if (files.empty()) throw BisectorError("no continuous session was generated in " + cont.string());
@@ -100,7 +123,10 @@ int demo(const DemoArgs& a) {
     int hit = -1;
     for (size_t e = 0; e < r.events.size(); ++e)
       if (s.event_match[e] == static_cast<int>(t)) hit = static_cast<int>(e);
-    if (hit >= 0)
+    if (seg.label == "other")
+      std::cout << fmt::format("  true {:<10} {:6.2f}-{:6.2f} s  (a distractor: not reported, not scored)\n",
+                               seg.label, seg.start, seg.end);
+    else if (hit >= 0)
       std::cout << fmt::format("  true {:<10} {:6.2f}-{:6.2f} s  ->  recognised at {:6.2f} s (latency {:+.2f} s)\n",
                                seg.label, seg.start, seg.end, r.events[hit].emitted_at,
                                r.events[hit].emitted_at - seg.end);
@@ -135,6 +161,7 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--clips", a->clips, "Clips in the database's dataset")->capture_default_str();
   cmd->add_option("--rate", a->rate, "Sample rate of the dataset clips, Hz")->capture_default_str();
   cmd->add_option("--interactions", a->interactions, "Interactions in the continuous session")->capture_default_str();
+  cmd->add_option("--object", a->object, "The object of the session (its clips make the database)")->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of everything generated")->capture_default_str();
   cmd->add_option("--feature-rate", a->feature_rate, "Feature frames per second in the live run")->capture_default_str();
   cmd->callback([a] { demo(*a); });

@@ -2,6 +2,7 @@
 #include "commands.h"
 
 #include <bisector/recognizer/online_run.h>
+#include <bisector/recognizer/online_setup.h>
 #include <bisector/recognizer/online_sinks.h>
 
 #include <fmt/format.h>
@@ -20,7 +21,62 @@ struct EvalOnlineArgs {
   std::string config;
   double feature_rate = 0;
   double threshold_scale = 0;
+  std::vector<double> sweep, sweep_penalty;
+  std::string object;
+  bool verbose = false;
+  bool explain = false;
 };
+
+// One session's replay, kept for re-running the recognizer under other settings.
+struct Replayed {
+  std::string file;
+  std::vector<pipeline::FrameFeature> features;
+  std::vector<recognizer::TruthSegment> truth;
+  std::string object;  // the templates' object ("" = all)
+};
+
+std::vector<recognizer::InteractionEvent> rerun(const Replayed& r, const std::string& db,
+                                                const PipelineConfig& cfg) {
+  auto setup = recognizer::load_recognizer(db, cfg, r.object);
+  if (!setup) throw BisectorError(setup.error());
+  recognizer::RecognizerOptions ro = recognizer::recognizer_options(cfg);
+  recognizer::OnlineRecognizer rec(std::move(setup->templates), setup->thresholds, cfg, ro);
+  std::vector<recognizer::InteractionEvent> out;
+  for (const auto& f : r.features)
+    for (auto& e : rec.push(f)) out.push_back(std::move(e));
+  for (auto& e : rec.finish()) out.push_back(std::move(e));
+  return out;
+}
+
+void explain(const std::vector<Replayed>& kept, const std::string& db, const PipelineConfig& cfg) {
+  for (const auto& r : kept) {
+    auto setup = recognizer::load_recognizer(db, cfg, r.object);
+    if (!setup) throw BisectorError(setup.error());
+    std::cout << fmt::format("\n{}: {} feature frames\n", r.file, r.features.size());
+    for (const auto& t : r.truth) {
+      std::vector<pipeline::FrameFeature> inside;
+      std::vector<double> times;
+      for (const auto& f : r.features)
+        if (f.valid && f.time >= t.start - 0.5 && f.time <= t.end + 0.5) {
+          inside.push_back(f);
+          times.push_back(f.time);
+        }
+      std::map<std::string, std::pair<double, int64_t>> best;
+      for (const auto& tp : setup->templates) {
+        const double d = recognizer::aligned_distance(tp, inside, times, cfg.feature);
+        auto it = best.find(tp.label);
+        if (it == best.end() || d < it->second.first) best[tp.label] = {d, tp.clip_id};
+      }
+      std::string line;
+      for (const auto& [label, v] : best) {
+        auto th = setup->thresholds.find(label);
+        line += fmt::format("  {}={:.4f}/{:.4f}", label, v.first,
+                            th == setup->thresholds.end() ? 0.0 : th->second);
+      }
+      std::cout << fmt::format("  {:<10} {:6.2f}-{:6.2f} ({} frames):{}\n", t.label, t.start, t.end, inside.size(), line);
+    }
+  }
+}
 
 }  // namespace
 
@@ -38,6 +94,19 @@ void register_eval_online(CLI::App& app) {
   cmd->add_option("--config", a->config, "Pipeline config TOML");
   cmd->add_option("--feature-rate", a->feature_rate, "Feature frames per second");
   cmd->add_option("--threshold-scale", a->threshold_scale, "Multiply every class threshold");
+  cmd->add_option("--object", a->object,
+                  "Match against the clips of this object only (default: the session rig's object; "
+                  "'*': every clip)");
+  cmd->add_option("--sweep", a->sweep,
+                  "Also score these threshold scales (e.g. --sweep 0.5 0.75 1 1.5): features are "
+                  "computed once per session and the recognizer re-run on them, one table row each");
+  cmd->add_option("--sweep-penalty", a->sweep_penalty,
+                  "With --sweep: also these recognizer.stretch_penalty values (rows for every pair)");
+  cmd->add_flag("-v,--verbose", a->verbose, "Print every event and true segment");
+  cmd->add_flag("--explain", a->explain,
+                "For every true segment, the best aligned distance of each class's templates over "
+                "the stream's frames inside it (+-0.5 s), against the class threshold (why a "
+                "segment was missed or confused)");
   cmd->callback([a] {
     namespace fs = std::filesystem;
     std::vector<std::string> files;
@@ -65,6 +134,7 @@ void register_eval_online(CLI::App& app) {
       events.open(fs::path(a->out) / "events.jsonl");
     }
     double stream = 0, wall = 0;
+    std::vector<Replayed> kept;
     for (size_t i = 0; i < files.size(); ++i) {
       recognizer::OnlineRunOptions o;
       o.source = "replay:" + files[i] + "?factor=0";
@@ -72,7 +142,12 @@ void register_eval_online(CLI::App& app) {
       o.cfg = cfg;
       o.console = false;
       o.log_to_db = false;
+      o.object = a->object;
+      o.keep_features = !a->sweep.empty() || a->explain;
+      o.handle_signals = false;
       auto r = recognizer::run_online(o);
+      if (o.keep_features)
+        kept.push_back({files[i], std::move(r.features), r.truth, r.object});
       auto s = recognizer::score_events(r.events, r.truth);
       total.add(s);
       stream += r.counters.stream_seconds;
@@ -81,6 +156,15 @@ void register_eval_online(CLI::App& app) {
                                files.size(), fs::path(files[i]).filename().string(), r.events.size(),
                                r.truth.size(), s.tp, s.fp, s.fn)
                 << std::flush;
+      if (a->verbose) {
+        for (const auto& t : r.truth) std::cout << fmt::format("    true  {:<10} {:7.2f}-{:7.2f}\n", t.label, t.start, t.end);
+        for (size_t e = 0; e < r.events.size(); ++e) {
+          const auto& ev = r.events[e];
+          std::cout << fmt::format("    event {:<10} {:7.2f}-{:7.2f} at {:7.2f} score {:.3f} clip {} {}\n", ev.label,
+                                   ev.start_time, ev.end_time, ev.emitted_at, ev.score, ev.best_clip,
+                                   s.event_match[e] >= 0 ? "ok" : "FALSE");
+        }
+      }
       if (events)
         for (const auto& e : r.events)
           events << "{\"session\":\"" << files[i] << "\",\"event\":" << recognizer::event_json(e) << "}\n";
@@ -92,6 +176,24 @@ void register_eval_online(CLI::App& app) {
         "\nsegments: precision {:.3f}  recall {:.3f}  F1 {:.3f}  median latency {:.3f} s  ({} sessions, "
         "{:.0f} s replayed in {:.1f} s)\n",
         total.precision, total.recall, total.f1, total.median_latency, files.size(), stream, wall);
+    if (a->explain) explain(kept, a->db, cfg);
+    if (!a->sweep.empty()) {
+      std::cout << fmt::format("\n{:>8} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "scale", "TP",
+                               "FP", "FN", "precision", "recall", "F1", "latency");
+      std::vector<double> penalties = a->sweep_penalty;
+      if (penalties.empty()) penalties.push_back(cfg.recognizer.stretch_penalty);
+      for (double penalty : penalties)
+      for (double scale : a->sweep) {
+        PipelineConfig c = cfg;
+        c.recognizer.threshold_scale = scale;
+        c.recognizer.stretch_penalty = penalty;
+        recognizer::OnlineScore sc;
+        for (const auto& r : kept) sc.add(recognizer::score_events(rerun(r, a->db, c), r.truth));
+        sc.finalise();
+        std::cout << fmt::format("{:>8.5f} {:>8.3f} {:>4} {:>4} {:>4} {:>9.3f} {:>7.3f} {:>6.3f} {:>7.2f}s\n", penalty, scale, sc.tp,
+                                 sc.fp, sc.fn, sc.precision, sc.recall, sc.f1, sc.median_latency);
+      }
+    }
     if (!a->out.empty()) {
       std::ofstream j(fs::path(a->out) / "summary.json");
       j << fmt::format(

@@ -19,6 +19,7 @@ struct LiveArgs {
   std::string source;
   std::string db;
   std::string rig;
+  std::string object;
   std::string config;
   std::string record;
   std::string json;
@@ -95,6 +96,9 @@ void register_live(CLI::App& app) {
   cmd->add_option("--source", a->source, "Source spec:\n" + replay::source_usage())->required();
   cmd->add_option("--db", a->db, "Interaction database (from `bisector index`); without it only features run");
   cmd->add_option("--rig", a->rig, "Rig config for hardware sources (replay uses the session's rig)");
+  cmd->add_option("--object", a->object,
+                  "Match against the database's clips of this object only (default: the rig's "
+                  "object when the database has clips of it; '*': every clip)");
   cmd->add_option("--config", a->config, "Pipeline config TOML (default: config/pipeline/default.toml)");
   cmd->add_option("--record", a->record, "Also record every raw sample to this session file");
   cmd->add_option("--json", a->json, "Write events as JSON lines to this file ('-' for stdout)");
@@ -113,6 +117,7 @@ void register_live(CLI::App& app) {
     o.source = a->source;
     o.db_path = a->db;
     o.rig_path = a->rig;
+    o.object = a->object;
     o.cfg = load_config(a->config);
     if (a->threshold_scale > 0) o.cfg.recognizer.threshold_scale = a->threshold_scale;
     if (a->feature_rate > 0) o.cfg.live.feature_rate = a->feature_rate;

@@ -18,7 +18,7 @@ namespace bisector::apps {
 
 void register_synth(CLI::App& app) {
   struct Opts {
-    std::string out, preview, meshes;
+    std::string out, preview, meshes, object;
     uint64_t seed = 1;
     int clips = 185, sessions = 1, interactions = 6, threads = 2;
     double rate = 120.0;
@@ -53,6 +53,10 @@ void register_synth(CLI::App& app) {
   cmd->add_option("--interactions", o->interactions, "With --continuous: interactions per session")
       ->capture_default_str()
       ->check(CLI::Range(1, 200));
+  cmd->add_option("--object", o->object,
+                  "With --continuous: the object of every session (large_bin, small_bin, box, "
+                  "chair, table, broom, tube, hula_hoop, pistol, rifle, ball, book, cup, hat); "
+                  "default: a different one per session");
   cmd->add_option("--preview", o->preview,
                   "Also draw PNG previews into this directory: the first clip of every class "
                   "(or every continuous session), a few frames side by side");
@@ -72,6 +76,7 @@ void register_synth(CLI::App& app) {
       co.sessions = o->sessions;
       co.interactions = o->interactions;
       co.rate = o->rate;
+      co.object = o->object;
       const auto paths = synth::generate_continuous(o->out, co);
       for (const auto& p : paths) std::cout << p << "\n";
       if (!o->preview.empty()) {

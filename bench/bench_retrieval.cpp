@@ -9,6 +9,7 @@
 // each scaled by log-normal noise and renormalised, a key-frame dropped or repeated at random).
 #include <benchmark/benchmark.h>
 #include <bisector/pipeline/feature.h>
+#include <bisector/pipeline/frame_assembly.h>
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
 #include <bisector/recognizer/retrieval.h>

@@ -15,8 +15,11 @@ jobs=$(nproc)
 if [ "${1:-}" != "--quick" ]; then
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/) =="
   asan_ok=1
+  # -O1 with line tables: the usual sanitizer setting, and the cheapest build that still runs
+  # the feature tests at a useful speed. Assertions stay on.
   bash "$root/scripts/build.sh" "$root/build-asan" -DBISECTOR_SANITIZE=ON -DBISECTOR_BENCH=OFF \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo || asan_ok=0
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+    -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" || asan_ok=0
   if [ $asan_ok = 1 ]; then
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       timeout 1200 ctest --test-dir "$root/build-asan" -j "$jobs" --output-on-failure --timeout 300 -LE slow || asan_ok=0

@@ -111,7 +111,12 @@ PipelineConfig parse_or_throw(const toml::table& root, const std::string& source
   read_section(root, "recognizer",
                {{"threshold_scale", &r.threshold_scale, 0, 1e6},
                 {"override_threshold", &r.override_threshold, 0, 1e6},
-                {"min_duration", &r.min_duration, 0, 1e6}},
+                {"min_duration", &r.min_duration, 0, 1e6},
+                {"min_stretch", &r.min_stretch, 0, 1},
+                {"max_stretch", &r.max_stretch, 1, 100},
+                {"stretch_slack", &r.stretch_slack, 0, 100},
+                {"stretch_penalty", &r.stretch_penalty, 0, 1e6},
+                {"settle", &r.settle, 0, 100}},
                source);
   auto& l = c.live;
   read_section(root, "live",

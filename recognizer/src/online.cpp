@@ -1,5 +1,7 @@
-// Incremental key-frames, SPRING subsequence DTW, and grouping matches into events.
+// Incremental key-frames, key-frame alignment against the stream, and matches into events.
 #include <bisector/recognizer/online.h>
+
+#include <bisector/recognizer/keyframes.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,31 +10,6 @@ namespace bisector::recognizer {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-/// Advances one SPRING column: d(t,i) = c(t,i) + min(d(t-1,i-1), d(t-1,i), d(t,i-1)), with
-/// d(t,0) = 0 (start anywhere) and the start index of the chosen predecessor carried.
-void advance(size_t t, const std::vector<double>& cost, std::vector<double>& d,
-             std::vector<size_t>& s, bool have_prev) {
-  const size_t m = cost.size();
-  double prev_diag = 0.0;  // d(t-1, i-1); d(t-1, 0) = 0
-  size_t prev_diag_s = t;
-  double left = 0.0;  // d(t, i-1); d(t, 0) = 0
-  size_t left_s = t;
-  for (size_t i = 0; i < m; ++i) {
-    const double up = have_prev ? d[i] : kInf;  // d(t-1, i)
-    const size_t up_s = have_prev ? s[i] : t;
-    double best = prev_diag;
-    size_t bs = prev_diag_s;
-    if (up < best) best = up, bs = up_s;
-    if (left < best) best = left, bs = left_s;
-    prev_diag = up;
-    prev_diag_s = up_s;
-    d[i] = cost[i] + best;
-    s[i] = bs;
-    left = d[i];
-    left_s = bs;
-  }
-}
 
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return kInf;
@@ -64,84 +41,162 @@ std::optional<KeyFrame> OnlineKeyframes::push(const pipeline::FrameFeature& f) {
   return k;
 }
 
-// ---------------------------------------------------------------- SpringMatcher
+// ---------------------------------------------------------------- KeyframeAligner
 
-SpringMatcher::SpringMatcher(const Template* tpl, double threshold)
-    : tpl_(tpl), threshold_(threshold), d_(tpl->keyframes.size(), kInf), s_(tpl->keyframes.size(), 0) {}
-
-std::optional<SpringMatcher::Match> SpringMatcher::step(size_t t, const std::vector<double>& cost) {
-  const size_t m = d_.size();
-  if (m == 0) return std::nullopt;
-  advance(t, cost, d_, s_, have_t_);
-  have_t_ = true;
-  const double eps = threshold_ * static_cast<double>(m);
-  std::optional<Match> out;
-  if (dmin_ <= eps) {
-    bool final = true;
-    for (size_t i = 0; i < m && final; ++i) final = d_[i] >= dmin_ || s_[i] > te_;
-    if (final) out = flush();
+KeyframeAligner::KeyframeAligner(const Template* tpl, const AlignOptions& opts) : tpl_(tpl), opts_(opts) {
+  const size_t m = tpl->keyframes.size();
+  std::vector<double> tau(m, 0.0);
+  if (tpl->keyframe_times.size() == m) {
+    tau = tpl->keyframe_times;
+  } else if (m > 1) {
+    const double len = tpl->end > tpl->start ? tpl->end - tpl->start : 0.1 * static_cast<double>(m - 1);
+    for (size_t i = 0; i < m; ++i) tau[i] = tpl->start + len * static_cast<double>(i) / static_cast<double>(m - 1);
   }
-  if (d_[m - 1] <= eps && d_[m - 1] < dmin_) {
-    dmin_ = d_[m - 1];
-    ts_ = s_[m - 1];
-    te_ = t;
+  gap_lo_.assign(m, 0.0);
+  gap_hi_.assign(m, 0.0);
+  gap_.assign(m, 0.0);
+  for (size_t i = 1; i < m; ++i) {
+    const double g = std::max(0.0, tau[i] - tau[i - 1]);
+    gap_[i] = g;
+    gap_lo_[i] = std::max(0.0, g * opts.min_stretch - opts.slack);
+    gap_hi_[i] = g * opts.max_stretch + opts.slack;
+    max_gap_ = std::max(max_gap_, gap_hi_[i]);
+    max_span_ += gap_hi_[i];
   }
-  return out;
+  if (m > 0) {
+    const bool segment = tpl->end > tpl->start;
+    lead_ = segment ? std::max(0.0, tau.front() - tpl->start) : 0.0;
+    tail_ = segment ? std::max(0.0, tpl->end - tau.back()) : 0.0;
+    span_ = tau.back() - tau.front();
+  }
 }
 
-std::optional<SpringMatcher::Match> SpringMatcher::flush() {
-  if (!std::isfinite(dmin_)) return std::nullopt;
-  Match r{dmin_ / static_cast<double>(d_.size()), ts_, te_};
-  // Paths that share the reported match's key-frames may not report it again.
-  for (size_t i = 0; i < d_.size(); ++i)
-    if (s_[i] <= te_) d_[i] = kInf;
-  dmin_ = kInf;
-  return r;
+double KeyframeAligner::penalty(size_t i, double dt) const {
+  if (!(opts_.stretch_penalty > 0.0)) return 0.0;
+  // |ln(stream gap / template gap)|, both padded by the slack so that short gaps do not blow up.
+  return opts_.stretch_penalty * std::abs(std::log((dt + opts_.slack) / (gap_[i] + opts_.slack)));
 }
 
-double SpringMatcher::current() const {
-  return d_.empty() ? kInf : d_.back() / static_cast<double>(d_.size());
+std::optional<KeyframeAligner::Alignment> KeyframeAligner::push(double time, const std::vector<double>& cost) {
+  const size_t m = gap_lo_.size();
+  if (m == 0 || cost.size() != m) return std::nullopt;
+  while (!cols_.empty() && time - cols_.front().time > max_gap_) cols_.pop_front();
+  Column c{time, std::vector<double>(m, kInf), std::vector<double>(m, time)};
+  c.D[0] = cost[0];
+  for (size_t i = 1; i < m; ++i) {
+    double best = kInf, first = time;
+    // A zero gap may reuse this very frame for consecutive key-frames.
+    if (gap_lo_[i] <= 0.0 && c.D[i - 1] + penalty(i, 0.0) < best)
+      best = c.D[i - 1] + penalty(i, 0.0), first = c.first[i - 1];
+    for (auto it = cols_.rbegin(); it != cols_.rend(); ++it) {
+      const double dt = time - it->time;
+      if (dt > gap_hi_[i]) break;  // columns are in time order: older ones are farther still
+      if (dt < gap_lo_[i]) continue;
+      const double d = it->D[i - 1] + penalty(i, dt);
+      if (d < best) best = d, first = it->first[i - 1];
+    }
+    if (!std::isfinite(best)) break;  // no path reaches key-frame i (nor any later one) here
+    c.D[i] = cost[i] + best;
+    c.first[i] = first;
+  }
+  const double total = c.D[m - 1];
+  const double first = c.first[m - 1];
+  cols_.push_back(std::move(c));
+  if (!std::isfinite(total)) return std::nullopt;
+  Alignment a;
+  a.distance = total / static_cast<double>(m);
+  a.first_time = first;
+  a.last_time = time;
+  double stretch = 1.0;
+  if (span_ > 1e-9) stretch = std::clamp((time - first) / span_, opts_.min_stretch, opts_.max_stretch);
+  a.start = first - lead_ * stretch;
+  a.end = time + tail_ * stretch;
+  return a;
 }
 
-double subsequence_distance(const std::vector<pipeline::FrameFeature>& stream,
-                            const std::vector<pipeline::FrameFeature>& tpl, const FeatureConfig& cfg) {
-  const size_t m = tpl.size();
-  if (m == 0 || stream.empty()) return kInf;
-  std::vector<double> d(m, kInf), cost(m);
-  std::vector<size_t> s(m, 0);
+bool KeyframeAligner::could_improve(double distance, double started_by) const {
+  const size_t m = gap_lo_.size();
+  if (m < 2 || cols_.empty()) return false;
+  const double now = cols_.back().time;
+  for (const Column& c : cols_)
+    for (size_t i = 0; i + 1 < m; ++i)
+      if (c.first[i] <= started_by && now - c.time <= gap_hi_[i + 1] &&
+          c.D[i] / static_cast<double>(m) < distance)
+        return true;
+  return false;
+}
+
+double aligned_distance(const Template& tpl, const std::vector<pipeline::FrameFeature>& frames,
+                        const std::vector<double>& times, const FeatureConfig& cfg, const AlignOptions& opts) {
+  if (tpl.keyframes.empty() || frames.empty() || times.size() != frames.size()) return kInf;
+  KeyframeAligner al(&tpl, opts);
+  std::vector<double> cost(tpl.keyframes.size());
   double best = kInf;
-  for (size_t t = 0; t < stream.size(); ++t) {
-    for (size_t i = 0; i < m; ++i) cost[i] = pipeline::frame_distance(stream[t], tpl[i], cfg);
-    advance(t, cost, d, s, t > 0);
-    best = std::min(best, d[m - 1]);
+  for (size_t t = 0; t < frames.size(); ++t) {
+    for (size_t i = 0; i < cost.size(); ++i) cost[i] = pipeline::frame_distance(frames[t], tpl.keyframes[i], cfg);
+    if (auto a = al.push(times[t], cost)) best = std::min(best, a->distance);
   }
-  return best / static_cast<double>(m);
+  return best;
 }
 
-std::map<std::string, double> class_thresholds(const std::vector<Template>& templates,
-                                               const FeatureConfig& cfg, double q, double scale) {
+std::map<std::string, double> class_thresholds(const std::vector<Template>& templates, const FeatureConfig& cfg,
+                                               double q, double scale, const AlignOptions& opts) {
+  // Another clip's key-frames as the stream, with their times.
+  auto times_of = [](const Template& b) {
+    std::vector<double> times = b.keyframe_times;
+    if (times.size() != b.keyframes.size()) {  // evenly over the segment, as the aligner reads it
+      times.assign(b.keyframes.size(), b.start);
+      for (size_t i = 1; i < times.size(); ++i)
+        times[i] = b.start + (b.end - b.start) * static_cast<double>(i) / static_cast<double>(times.size() - 1);
+    }
+    return times;
+  };
   std::map<std::string, std::vector<const Template*>> by_class;
   for (const auto& t : templates)
     if (!t.keyframes.empty()) by_class[t.label].push_back(&t);
   std::map<std::string, double> out;
   for (const auto& [label, clips] : by_class) {
     if (clips.size() < 2) continue;
-    std::vector<double> nn;
+    std::vector<double> within, between;
     for (const Template* a : clips) {
-      double best = kInf;
-      for (const Template* b : clips)
-        if (a != b) best = std::min(best, subsequence_distance(a->keyframes, b->keyframes, cfg));
-      if (std::isfinite(best)) nn.push_back(best);
+      double w = kInf, b = kInf;
+      for (const auto& other : templates) {
+        if (&other == a || other.keyframes.empty()) continue;
+        const double d = aligned_distance(*a, other.keyframes, times_of(other), cfg, opts);
+        if (other.label == label) w = std::min(w, d);
+        else b = std::min(b, d);
+      }
+      if (std::isfinite(w)) within.push_back(w);
+      if (std::isfinite(b)) between.push_back(b);
     }
-    if (!nn.empty()) out[label] = quantile(nn, q) * scale;
+    if (within.empty()) continue;
+    // Between the spread of the class (its clips' nearest same-class distances, the `q`
+    // quantile) and the nearest other-class distances (their 1 - q quantile): the geometric
+    // mean of the two when they are apart, else the class's own spread.
+    const double w = quantile(within, q);
+    const double b = between.empty() ? kInf : quantile(between, 1.0 - q);
+    out[label] = (std::isfinite(b) && b > w ? std::sqrt(w * b) : w) * scale;
   }
   return out;
 }
 
 // ---------------------------------------------------------------- OnlineRecognizer
 
-OnlineRecognizer::OnlineRecognizer(std::vector<Template> templates,
-                                   std::map<std::string, double> thresholds,
+namespace {
+
+double overlap(double a0, double a1, double b0, double b1) { return std::max(0.0, std::min(a1, b1) - std::max(a0, b0)); }
+
+/// Whether two matches are the same interaction: the same class and overlapping, or any class
+/// and sharing most of the shorter one's time.
+bool same_interaction(const std::string& la, double a0, double a1, const std::string& lb, double b0, double b1) {
+  const double o = overlap(a0, a1, b0, b1);
+  if (la == lb) return o > 0.0;
+  return o > 0.5 * std::min(a1 - a0, b1 - b0);
+}
+
+}  // namespace
+
+OnlineRecognizer::OnlineRecognizer(std::vector<Template> templates, std::map<std::string, double> thresholds,
                                    const PipelineConfig& cfg, RecognizerOptions opts)
     : templates_(std::move(templates)),
       thresholds_(std::move(thresholds)),
@@ -150,113 +205,124 @@ OnlineRecognizer::OnlineRecognizer(std::vector<Template> templates,
       kf_(cfg.keyframes, cfg.feature, opts.keyframe_window) {
   for (const auto& t : templates_) {
     auto it = thresholds_.find(t.label);
-    if (it == thresholds_.end() || t.keyframes.empty()) continue;
-    matchers_.emplace_back(&t, it->second);
+    if (it == thresholds_.end() || t.keyframes.empty() || !(it->second > 0.0)) continue;
+    tracks_.push_back(Track{KeyframeAligner(&t, opts_.align), it->second, std::nullopt});
   }
 }
 
-void OnlineRecognizer::collect(const SpringMatcher& m, const SpringMatcher::Match& match) {
-  if (match.start < history_base_) return;  // its key-frames are no longer held
-  const KeyFrame& a = history_[match.start - history_base_];
-  const KeyFrame& b = history_[match.end - history_base_];
-  if (b.time - a.time < opts_.min_duration) return;
-  if (a.time < last_emitted_end_) return;  // part of an interaction already reported
-  pending_.push_back({&m, match, a.time, b.time, match.distance / m.threshold()});
+void OnlineRecognizer::finalise(Track& tr) {
+  if (!tr.active) return;
+  const KeyframeAligner::Alignment a = *tr.active;
+  tr.active.reset();
+  if (a.end - a.start < opts_.min_duration) return;
+  pending_.push_back({&tr, a, a.distance / tr.threshold});
+}
+
+InteractionEvent OnlineRecognizer::make_event(const Pending& p, double now) const {
+  const Template& t = p.track->aligner.tpl();
+  InteractionEvent e;
+  e.label = t.label;
+  e.object = t.object;
+  e.start_time = p.a.start;
+  e.end_time = p.a.end;
+  e.emitted_at = now;
+  e.distance = p.a.distance;
+  e.score = p.ratio;
+  e.best_clip = t.clip_id;
+  // The event's own key-frames (§4.1 over its frames), as `bisector index` would take them.
+  std::vector<const pipeline::FrameFeature*> frames;
+  for (const auto& f : history_)
+    if (f.time >= p.a.start - 1e-9 && f.time <= p.a.end + 1e-9) frames.push_back(&f);
+  if (!frames.empty()) {
+    const auto kr = select_keyframes(
+        static_cast<int>(frames.size()), std::vector<bool>(frames.size(), true),
+        [&](int i, int j) { return pipeline::d_multi(*frames[i], *frames[j], cfg_.feature); },
+        cfg_.keyframes.threshold);
+    for (int i : kr.indices) e.keyframes.push_back(KeyFrame{frames[i]->time, frames[i]->frame_no, *frames[i]});
+    e.start_frame = frames.front()->frame_no;
+    e.end_frame = frames.back()->frame_no;
+  }
+  return e;
 }
 
 void OnlineRecognizer::emit_ready(double now, bool all, std::vector<InteractionEvent>& out) {
   if (pending_.empty()) return;
-  std::sort(pending_.begin(), pending_.end(),
-            [](const Pending& x, const Pending& y) { return x.start_time < y.start_time; });
+  // Best first: a match suppresses the worse ones of the same interaction (non-maximum suppression).
+  std::sort(pending_.begin(), pending_.end(), [](const Pending& x, const Pending& y) { return x.ratio < y.ratio; });
   std::vector<Pending> keep;
-  size_t i = 0;
-  while (i < pending_.size()) {
-    // One group: candidates whose intervals overlap, transitively.
-    size_t j = i + 1;
-    double group_end = pending_[i].end_time;
-    while (j < pending_.size() && pending_[j].start_time <= group_end) {
-      group_end = std::max(group_end, pending_[j].end_time);
-      ++j;
+  for (const Pending& p : pending_) {
+    const std::string& label = p.track->aligner.tpl().label;
+    bool suppressed = false;
+    for (const auto& [l, a0, a1] : emitted_)
+      if (same_interaction(label, p.a.start, p.a.end, l, a0, a1)) suppressed = true;
+    for (const Pending& k : keep)
+      if (k.ratio <= p.ratio &&
+          same_interaction(label, p.a.start, p.a.end, k.track->aligner.tpl().label, k.a.start, k.a.end))
+        suppressed = true;
+    if (suppressed) continue;
+    // Wait while a better match of the same interaction may still be forming.
+    bool wait = false;
+    if (!all)
+      for (const Track& tr : tracks_)
+        if (tr.active && tr.active->distance / tr.threshold < p.ratio &&
+            same_interaction(label, p.a.start, p.a.end, tr.aligner.tpl().label, tr.active->start, tr.active->end))
+          wait = true;
+    if (wait || (!all && now < p.a.last_time + opts_.settle)) {
+      keep.push_back(p);
+      continue;
     }
-    if (all || now > group_end + opts_.settle) {
-      const Pending* best = &pending_[i];
-      for (size_t k = i; k < j; ++k)
-        if (pending_[k].ratio < best->ratio) best = &pending_[k];
-      last_emitted_end_ = std::max(last_emitted_end_, best->end_time);
-      const bool is_other = best->m->tpl().label == "other";
-      if (!is_other || opts_.emit_other) {
-        InteractionEvent e;
-        e.label = best->m->tpl().label;
-        e.object = best->m->tpl().object;
-        e.start_time = best->start_time;
-        e.end_time = best->end_time;
-        e.emitted_at = now;
-        e.distance = best->match.distance;
-        e.score = best->ratio;
-        e.best_clip = best->m->tpl().clip_id;
-        for (size_t t = best->match.start; t <= best->match.end; ++t)
-          if (t >= history_base_) e.keyframes.push_back(history_[t - history_base_]);
-        if (!e.keyframes.empty()) {
-          e.start_frame = e.keyframes.front().frame_no;
-          e.end_frame = e.keyframes.back().frame_no;
-        }
-        out.push_back(std::move(e));
-      }
-    } else {
-      keep.insert(keep.end(), pending_.begin() + static_cast<long>(i), pending_.begin() + static_cast<long>(j));
-    }
-    i = j;
+    emitted_.push_back({label, p.a.start, p.a.end});
+    if (label != "other" || opts_.emit_other) out.push_back(make_event(p, now));
   }
   pending_ = std::move(keep);
-}
-
-void OnlineRecognizer::trim_history() {
-  constexpr size_t kMaxHistory = 4096;
-  if (history_.size() <= kMaxHistory) return;
-  const size_t drop = history_.size() - kMaxHistory / 2;
-  history_.erase(history_.begin(), history_.begin() + static_cast<long>(drop));
-  history_base_ += drop;
+  // Emitted matches only matter while new ones can overlap them.
+  double horizon = 0.0;
+  for (const Track& tr : tracks_) horizon = std::max(horizon, tr.aligner.max_span());
+  std::erase_if(emitted_, [&](const auto& e) { return std::get<2>(e) < now - horizon - opts_.settle - 1.0; });
 }
 
 std::vector<InteractionEvent> OnlineRecognizer::push(const pipeline::FrameFeature& f) {
   std::vector<InteractionEvent> out;
   now_ = f.time;
-  if (auto k = kf_.push(f)) {
-    history_.push_back(*k);
+  kf_.push(f);
+  if (f.valid) {
+    history_.push_back(f);
+    while (!history_.empty() && history_.front().time < now_ - opts_.history) history_.pop_front();
     std::vector<double> cost;
-    for (auto& m : matchers_) {
-      const auto& tk = m.tpl().keyframes;
+    for (Track& tr : tracks_) {
+      const auto& tk = tr.aligner.tpl().keyframes;
       cost.resize(tk.size());
-      for (size_t i = 0; i < tk.size(); ++i) cost[i] = pipeline::frame_distance(k->feature, tk[i], cfg_.feature);
-      if (auto r = m.step(t_, cost)) collect(m, *r);
+      for (size_t i = 0; i < tk.size(); ++i) cost[i] = pipeline::frame_distance(f, tk[i], cfg_.feature);
+      auto a = tr.aligner.push(now_, cost);
+      tr.last_ratio = a ? a->distance / tr.threshold : kInf;
+      if (!a || !(tr.last_ratio < 1.0)) continue;
+      // A match that starts after the current one ended is the next occurrence.
+      if (tr.active && a->start > tr.active->end) finalise(tr);
+      if (!tr.active || a->distance < tr.active->distance) tr.active = *a;
     }
-    ++t_;
-    last_kf_time_ = now_;
-    idle_flushed_ = false;
-    trim_history();
-  } else if (!idle_flushed_ && now_ - last_kf_time_ > opts_.idle_close) {
-    for (auto& m : matchers_)
-      if (auto r = m.flush()) collect(m, *r);
-    idle_flushed_ = true;
   }
+  // Final once it has settled and no path still in progress that shares its time could end
+  // better (the remaining key-frames cost at least 0).
+  for (Track& tr : tracks_)
+    if (tr.active && now_ - tr.active->last_time > opts_.settle &&
+        !tr.aligner.could_improve(tr.active->distance, tr.active->last_time))
+      finalise(tr);
   emit_ready(now_, false, out);
   return out;
 }
 
 std::vector<InteractionEvent> OnlineRecognizer::finish() {
   std::vector<InteractionEvent> out;
-  for (auto& m : matchers_)
-    if (auto r = m.flush()) collect(m, *r);
+  for (Track& tr : tracks_) finalise(tr);
   emit_ready(now_, true, out);
   return out;
 }
 
 std::optional<Candidate> OnlineRecognizer::best_candidate() const {
   std::optional<Candidate> best;
-  for (const auto& m : matchers_) {
-    const double r = m.current() / m.threshold();
-    if (std::isfinite(r) && (!best || r < best->score)) best = Candidate{m.tpl().label, r, m.tpl().clip_id};
-  }
+  for (const Track& tr : tracks_)
+    if (std::isfinite(tr.last_ratio) && (!best || tr.last_ratio < best->score))
+      best = Candidate{tr.aligner.tpl().label, tr.last_ratio, tr.aligner.tpl().clip_id};
   return best;
 }
 

@@ -37,13 +37,17 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
 
   std::optional<OnlineRecognizer> rec;
   if (!opts.db_path.empty()) {
-    auto setup = load_recognizer(opts.db_path, opts.cfg);
+    std::string object = opts.object;
+    if (object.empty() && rig.object) object = rig.object->name;
+    if (object == "*") object.clear();
+    auto setup = load_recognizer(opts.db_path, opts.cfg, object);
     if (!setup) throw BisectorError(setup.error());
     result.thresholds = setup->thresholds;
     result.threshold_origin = setup->threshold_origin;
     result.templates = setup->templates.size();
-    RecognizerOptions ro = opts.recognizer;
-    ro.min_duration = opts.cfg.recognizer.min_duration;
+    result.object = setup->object;
+    RecognizerOptions ro = recognizer_options(opts.cfg);
+    ro.emit_other = opts.recognizer.emit_other;
     rec.emplace(std::move(setup->templates), setup->thresholds, opts.cfg, ro);
   }
 
@@ -53,7 +57,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   lo.record_path = opts.record_path;
   OnlinePipeline pipeline(source, rig, std::move(rec), lo);
 
-  CollectSink collect;
+  CollectSink collect(opts.keep_features);
   pipeline.add_sink(&collect);
   std::optional<ConsoleSink> console;
   if (opts.console) pipeline.add_sink(&console.emplace(stdout, true));
@@ -90,6 +94,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   }
   finish_signals();
   result.events = std::move(collect.events);
+  result.features = std::move(collect.features);
   return result;
 }
 

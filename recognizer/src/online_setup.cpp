@@ -3,11 +3,32 @@
 
 #include <bisector/recognizer/database.h>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-namespace bisector::recognizer {
+#include <cstdlib>
+#include <string_view>
 
-Result<RecognizerSetup> load_recognizer(const std::string& db_path, const PipelineConfig& cfg) {
+namespace bisector::recognizer {
+namespace {
+// Names the threshold rule (class_thresholds): stored thresholds made by another are recomputed.
+constexpr const char* kThresholdRule = "aligned-within-between-gm-q0.9";
+}  // namespace
+
+RecognizerOptions recognizer_options(const PipelineConfig& cfg) {
+  RecognizerOptions ro;
+  const RecognizerConfig& rc = cfg.recognizer;
+  ro.min_duration = rc.min_duration;
+  ro.settle = rc.settle;
+  ro.align.min_stretch = rc.min_stretch;
+  ro.align.max_stretch = rc.max_stretch;
+  ro.align.slack = rc.stretch_slack;
+  ro.align.stretch_penalty = rc.stretch_penalty;
+  return ro;
+}
+
+Result<RecognizerSetup> load_recognizer(const std::string& db_path, const PipelineConfig& cfg,
+                                        const std::string& object) {
   auto db = Database::open(db_path);
   if (!db) return db.error();
   auto clips = db->clips_for_method("multi_pfh");
@@ -15,30 +36,75 @@ Result<RecognizerSetup> load_recognizer(const std::string& db_path, const Pipeli
   RecognizerSetup r;
   for (auto& c : *clips) {
     if (c.keyframes.empty()) continue;
-    r.templates.push_back(Template{c.id, c.label, c.object, std::move(c.keyframes)});
+    r.templates.push_back(Template{c.id, c.label, c.object, std::move(c.keyframes), std::move(c.keyframe_times),
+                                   c.start, c.end});
   }
   if (r.templates.empty())
     return Error{"the database has no clips with multi_pfh key-frames (run `bisector index` first)", db_path, {}, {}};
+  if (!object.empty()) {
+    std::vector<Template> same;
+    for (const auto& t : r.templates)
+      if (t.object == object) same.push_back(t);
+    if (same.empty()) {
+      spdlog::warn("the database has no clips of the object '{}': matching against all {} clips", object,
+                   r.templates.size());
+    } else {
+      spdlog::info("{} of {} clips are of the object '{}': they are the templates", same.size(),
+                   r.templates.size(), object);
+      r.templates = std::move(same);
+      r.object = object;
+    }
+  }
+  // Thresholds are stored per template set: all clips, or one object's.
+  const std::string key = r.object.empty() ? "thresholds" : "thresholds." + r.object;
 
   std::map<std::string, double> base;
   if (cfg.recognizer.override_threshold > 0) {
     for (const auto& t : r.templates) base[t.label] = cfg.recognizer.override_threshold;
     r.threshold_origin = "config override";
   } else {
-    auto stored = db->class_thresholds();
-    if (!stored) return stored.error();
-    // Stored thresholds are valid for the clips they were computed from.
-    auto count = db->meta("thresholds.clip_count");
-    const bool fresh = count.ok() && count->has_value() && **count == std::to_string(r.templates.size());
-    if (!stored->empty() && fresh) {
-      base = *stored;
+    // All clips: the thresholds are the database's class thresholds. One object's clips: they
+    // are kept in meta "thresholds.<object>" as "label=value;...".
+    std::map<std::string, double> stored;
+    if (r.object.empty()) {
+      auto all = db->class_thresholds();
+      if (!all) return all.error();
+      stored = *all;
+    } else if (auto packed = db->meta(key); !packed) {
+      return packed.error();
+    } else if (packed->has_value()) {
+      std::string_view rest = **packed;
+      while (!rest.empty()) {
+        const auto semi = rest.find(';');
+        const std::string_view item = rest.substr(0, semi);
+        const auto eq = item.find('=');
+        if (eq != std::string_view::npos)
+          stored[std::string(item.substr(0, eq))] = std::strtod(std::string(item.substr(eq + 1)).c_str(), nullptr);
+        rest = semi == std::string_view::npos ? std::string_view{} : rest.substr(semi + 1);
+      }
+    }
+    // Stored thresholds are valid for the clips and the rule they were computed with.
+    const AlignOptions al = recognizer_options(cfg).align;
+    const std::string made_from = fmt::format("{} clips, {}, stretch {:g}-{:g} slack {:g} penalty {:g}",
+                                              r.templates.size(), kThresholdRule, al.min_stretch, al.max_stretch,
+                                              al.slack, al.stretch_penalty);
+    auto count = db->meta(key + ".clip_count");
+    const bool fresh = count.ok() && count->has_value() && **count == made_from;
+    if (!stored.empty() && fresh) {
+      base = stored;
       r.threshold_origin = "database";
     } else {
       spdlog::info("computing class thresholds from {} clips (stored in the database)", r.templates.size());
-      base = class_thresholds(r.templates, cfg.feature);
-      for (const auto& [label, v] : base)
-        if (auto st = db->set_class_threshold(label, v); !st) return st.error();
-      if (auto st = db->set_meta("thresholds.clip_count", std::to_string(r.templates.size())); !st)
+      base = class_thresholds(r.templates, cfg.feature, 0.9, 1.0, al);
+      if (r.object.empty()) {
+        for (const auto& [label, v] : base)
+          if (auto st = db->set_class_threshold(label, v); !st) return st.error();
+      } else {
+        std::string packed;
+        for (const auto& [label, v] : base) packed += fmt::format("{}{}={:.17g}", packed.empty() ? "" : ";", label, v);
+        if (auto st = db->set_meta(key, packed); !st) return st.error();
+      }
+      if (auto st = db->set_meta(key + ".clip_count", made_from); !st)
         return st.error();
       r.threshold_origin = "computed and stored";
     }

@@ -12,7 +12,11 @@ TEST_CASE("bundled pipeline config has the paper's constants") {
   CHECK(c.feature.levels == 4);
   CHECK(c.feature.w1 == 0.05);
   CHECK(c.feature.w2 == 0.95);
-  CHECK(c.keyframes.threshold == 0.15);
+  // Not the paper's 0.15: our d_multi runs smaller than the paper's, and 0.15 leaves 2-4
+  // key-frames per clip where the paper shows 5-6 (Fig. 9); 0.05 gives 2-8, 4.3 on average
+  // (docs/online.md).
+  CHECK(c.keyframes.threshold == 0.05);
+  CHECK(c.recognizer.stretch_penalty > 0.0);
 }
 
 TEST_CASE("pipeline config errors name the key") {

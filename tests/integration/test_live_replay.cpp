@@ -1,7 +1,9 @@
 // End to end: a generated session replayed at factor 0 through the whole live pipeline
-// (frame assembly, feature workers, key-frames, SPRING recognizer, sinks).
+// (frame assembly, feature workers, key-frames, the key-frame aligning recognizer, sinks).
 #include <bisector/pipeline/feature.h>
 #include <bisector/pipeline/frame_assembly.h>
+#include <bisector/recognizer/keyframes.h>
+#include <bisector/recognizer/online_eval.h>
 #include <bisector/recognizer/online_pipeline.h>
 #include <bisector/recognizer/online_sinks.h>
 #include <bisector/replay/replay_source.h>
@@ -24,17 +26,32 @@ std::shared_ptr<const replay::Session> make_clip() {
   return std::make_shared<const replay::Session>(synth::generate_clip(spec));
 }
 
-/// The key-frames the online selection takes from `session` at `rate` Hz: a template.
+/// The clip's key-frames as `bisector index` takes them (§4.1 over its frames at the feature
+/// rate): a template.
 recognizer::Template template_of(const replay::Session& s, const PipelineConfig& cfg) {
   pipeline::FeatureEngine engine(s.rig, cfg);
-  recognizer::OnlineKeyframes kf(cfg.keyframes, cfg.feature, recognizer::RecognizerOptions{}.keyframe_window);
-  recognizer::Template t{1, s.annotations.at(0).label, "box", {}};
+  std::vector<pipeline::FrameFeature> frames;
   double last = -1e300;
   for (const RigFrame& f : pipeline::assemble_frames(s.samples, s.rig, cfg.live)) {
     if (f.time - last < 0.999 / cfg.live.feature_rate) continue;
     last = f.time;
-    if (auto k = kf.push(engine.compute(f))) t.keyframes.push_back(k->feature);
+    if (f.time < s.annotations.at(0).start || f.time > s.annotations.at(0).end) continue;
+    auto ff = engine.compute(f);
+    if (ff.valid) frames.push_back(std::move(ff));
   }
+  const auto kr = recognizer::select_keyframes(
+      static_cast<int>(frames.size()), std::vector<bool>(frames.size(), true),
+      [&](int i, int j) { return pipeline::d_multi(frames[i], frames[j], cfg.feature); }, cfg.keyframes.threshold);
+  recognizer::Template t;
+  t.clip_id = 1;
+  t.label = s.annotations.at(0).label;
+  t.object = "box";
+  for (int i : kr.indices) {
+    t.keyframes.push_back(frames[i]);
+    t.keyframe_times.push_back(frames[i].time);
+  }
+  t.start = s.annotations.at(0).start;
+  t.end = s.annotations.at(0).end;
   return t;
 }
 
@@ -79,17 +96,14 @@ TEST_CASE("replay at factor 0 through the live pipeline: lossless, ordered, self
   // The clip's own key-frames as the only template: the replay recognises it, once.
   INFO("template key-frames " << tpl.keyframes.size() << ", stream key-frames " << c.keyframes
        << ", invalid features " << c.invalid_features);
-  // KNOWN DEFECT (issue 6): the match can come out as more than one event (fragments of
-  // one interaction are not merged yet), so this checks the best event, not the count.
-  REQUIRE_FALSE(sink.events.empty());
-  const recognizer::InteractionEvent* best = &sink.events[0];
-  for (const auto& e : sink.events) {
-    INFO("event " << e.start_time << " - " << e.end_time << " distance " << e.distance);
-    CHECK(e.label == tpl.label);
-    if (e.distance < best->distance) best = &e;
-  }
-  CHECK(best->distance < 0.02);  // under the class threshold (exact 0 needs identical decimation)
+  REQUIRE(sink.events.size() == 1);
+  const recognizer::InteractionEvent& e = sink.events[0];
+  INFO("event " << e.start_time << " - " << e.end_time << " distance " << e.distance << "; truth "
+       << session->annotations[0].start << " - " << session->annotations[0].end << "; template key-frames at "
+       << tpl.keyframe_times.front() << " .. " << tpl.keyframe_times.back());
+  CHECK(e.label == tpl.label);
+  CHECK(e.distance < 1e-6);  // the same frames: the template's key-frames are stream frames
   const auto& truth = session->annotations[0];
-  CHECK(best->start_time < truth.end);
-  CHECK(best->end_time > truth.start);
+  CHECK(recognizer::interval_iou(e.start_time, e.end_time, truth.start, truth.end) > 0.8);
+  CHECK(e.emitted_at - truth.end < 0.6);  // reported soon after the interaction ends
 }

@@ -76,7 +76,7 @@ TEST_CASE("ours: the flat distances are the pipeline's d_multi, d_pfh and eq. 5"
           Approx(pipeline::d_pfh(a, b)).epsilon(1e-5));
   }
   CHECK(both->keyframe_mode() == ThresholdMode::absolute);
-  CHECK(both->keyframe_threshold() == 0.15);
+  CHECK(both->keyframe_threshold() == cfg.keyframes.threshold);  // the pipeline config's (§4.1)
   pipeline::FrameFeature invalid;
   CHECK_FALSE(both->compute(RigFrame{}, RigConfig{}, &invalid).valid);
 }

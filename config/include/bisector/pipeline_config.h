@@ -34,7 +34,7 @@ struct FeatureConfig {
 };
 
 struct KeyframeConfig {
-  double threshold = 0.15;  ///< on d_multi, farthest-point insertion stops below it (§4.1)
+  double threshold = 0.05;  ///< on d_multi, farthest-point insertion stops below it (§4.1; the paper: 0.15)
 };
 
 struct DtwConfig {
@@ -42,9 +42,14 @@ struct DtwConfig {
 };
 
 struct RecognizerConfig {
-  double threshold_scale = 1.0;    ///< multiplies each class's threshold from the database
+  double threshold_scale = 0.5;    ///< multiplies each class's threshold from the database
   double override_threshold = 0.0; ///< > 0: one threshold for every class, ignoring the database
   double min_duration = 0.3;       ///< s, shorter matches are not emitted
+  double min_stretch = 0.5;        ///< stream gap / clip gap between key-frames, at least
+  double max_stretch = 2.0;        ///< ... at most
+  double stretch_slack = 0.3;      ///< s, added to each gap's allowed range either way
+  double stretch_penalty = 0.002;  ///< per |ln(stream gap / clip gap)|, in frame-distance units
+  double settle = 0.3;             ///< s without a better match before it is final
 };
 
 struct LiveConfig {

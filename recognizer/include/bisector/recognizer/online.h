@@ -1,16 +1,19 @@
-// The online recognizer: incremental key-frames over the feature stream (the streaming form
-// of §4.1) and subsequence DTW against every database clip in the manner of SPRING (Sakurai,
-// Faloutsos, Yamamuro 2007), grouped into one InteractionEvent per interaction.
+// The online recognizer: every database clip's key-frames (§4.1) aligned, in order and with
+// bounded time stretch, against the feature stream as it arrives (a subsequence form of the
+// paper's key-frame DTW, §4.2), matches grouped into one InteractionEvent per interaction.
+// Incremental key-frames over the stream (the streaming form of §4.1) are counted and shown.
 #pragma once
 
 #include <bisector/pipeline/feature.h>
 #include <bisector/pipeline_config.h>
 
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <map>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace bisector::recognizer {
@@ -28,26 +31,29 @@ struct Template {
   std::string label;
   std::string object;
   std::vector<pipeline::FrameFeature> keyframes;
+  /// s, when each key-frame happened (any clock; only differences are used). Empty: the
+  /// key-frames are taken as evenly spread over [start, end].
+  std::vector<double> keyframe_times;
+  double start = 0.0, end = 0.0;  ///< s, the labelled segment, on the key-frames' clock
 };
 
 /// One recognised interaction.
 struct InteractionEvent {
   std::string label;
   std::string object;       ///< the best clip's object
-  double start_time = 0.0;  ///< s, stream (recording) time of the first matched key-frame
-  double end_time = 0.0;    ///< s, of the last matched key-frame
+  double start_time = 0.0;  ///< s, stream (recording) time: the segment's estimated start
+  double end_time = 0.0;    ///< ... and end (the matched key-frames, extended as in the clip)
   double emitted_at = 0.0;  ///< s, stream time when the recognizer was sure
-  double distance = 0.0;    ///< DTW distance per template key-frame
+  double distance = 0.0;    ///< mean frame distance (eq. 5) of the aligned key-frames
   double score = 0.0;       ///< distance / class threshold (< 1; lower is better)
   int64_t best_clip = 0;
   uint64_t start_frame = 0, end_frame = 0;
-  std::vector<KeyFrame> keyframes;  ///< the stream key-frames of the match
+  std::vector<KeyFrame> keyframes;  ///< key-frames of the stream's frames in the event (§4.1)
 };
 
 /// Incremental key-frame selection: a valid frame becomes a key-frame when its d_multi to
-/// every key-frame of the last `window` seconds exceeds the threshold. With a window as long
-/// as a clip this selects, for a clip, about as many key-frames as the offline farthest-point
-/// selection (tests/recognizer/test_online_keyframes.cpp checks it on the dataset).
+/// every key-frame of the last `window` seconds exceeds the threshold. The live pipeline
+/// counts them and shows them; events carry the offline selection over their own frames.
 class OnlineKeyframes {
  public:
   OnlineKeyframes(const KeyframeConfig& kcfg, const FeatureConfig& fcfg, double window = 4.0);
@@ -64,54 +70,80 @@ class OnlineKeyframes {
   uint64_t invalid_ = 0, count_ = 0;
 };
 
-/// SPRING over one template: one column of the warping matrix per stream key-frame, with the
-/// start of every cell's best path carried along. d(t,0) = 0 lets a match start anywhere.
-class SpringMatcher {
- public:
-  struct Match {
-    double distance = 0.0;  ///< accumulated cost / template length
-    size_t start = 0, end = 0;  ///< stream key-frame indices (inclusive)
-  };
-  SpringMatcher(const Template* tpl, double threshold);
-  /// Feeds stream key-frame number `t` (0, 1, 2, ...) with its cost to every template frame.
-  /// Returns a match that has become final (no extension can improve it), if any.
-  std::optional<Match> step(size_t t, const std::vector<double>& cost_column);
-  /// Reports the pending best match now (no more key-frames will extend it: the stream went
-  /// idle or ended), if there is one under the threshold.
-  std::optional<Match> flush();
-  const Template& tpl() const { return *tpl_; }
-  double threshold() const { return threshold_; }
-  /// The best normalised distance of a path ending at the template's end right now.
-  double current() const;
-
- private:
-  const Template* tpl_;
-  double threshold_;       ///< on the normalised distance
-  std::vector<double> d_;  ///< d(t, i), i = 1..m (index i-1)
-  std::vector<size_t> s_;
-  double dmin_ = std::numeric_limits<double>::infinity();  ///< raw
-  size_t ts_ = 0, te_ = 0;
-  bool have_t_ = false;
+/// How far an alignment may stretch a template in time.
+struct AlignOptions {
+  double min_stretch = 0.5;  ///< stream gap / template gap between consecutive key-frames, at least
+  double max_stretch = 2.0;  ///< ... at most
+  double slack = 0.3;        ///< s, added to every gap's allowed range either way
+  /// Added to an alignment's total cost per gap: this times |ln(stream gap / template gap)|
+  /// (a DTW slope penalty). Where frames look alike (holding still) it keeps the template's
+  /// pace, so the estimated segment keeps its length. In frame-distance units (eq. 5).
+  double stretch_penalty = 0.0;
 };
 
-/// Subsequence-DTW distance (as SpringMatcher, per template key-frame) of `tpl` against
-/// the whole sequence `stream`: the best match anywhere in it. Used for thresholds.
-double subsequence_distance(const std::vector<pipeline::FrameFeature>& stream,
-                            const std::vector<pipeline::FrameFeature>& tpl,
-                            const FeatureConfig& cfg);
+/// Aligns a template's key-frames, in order, with frames of the stream as they arrive: key-frame
+/// i is matched to one stream frame t_i, t_0 <= t_1 <= ... , each gap t_i - t_(i-1) within the
+/// template's gap stretched by [min_stretch, max_stretch] (+- slack). The cost of an alignment
+/// is the mean frame distance of its pairs. Every stream frame is a candidate (not only the
+/// stream's key-frames): the template's key-frames find the stream frames most like them, so
+/// the stream needs no key-frame selection of its own that agrees with the offline one.
+/// Dynamic programming over time, O(m * frames in one gap) per frame.
+class KeyframeAligner {
+ public:
+  struct Alignment {
+    double distance = 0.0;               ///< mean frame distance of the m pairs
+    double first_time = 0.0, last_time = 0.0;  ///< s, the frames matched to the first and last key-frame
+    double start = 0.0, end = 0.0;       ///< s, the segment estimated from the template's margins
+  };
+  KeyframeAligner(const Template* tpl, const AlignOptions& opts = {});
+  /// Feeds the next stream frame at `time` with `cost[i]` its distance to key-frame i. Returns
+  /// the best alignment whose last key-frame is matched to this frame, if one is possible.
+  std::optional<Alignment> push(double time, const std::vector<double>& cost);
+  /// Whether a path still in progress, whose first key-frame was matched at or before
+  /// `started_by`, could still end with a mean distance below `distance`.
+  bool could_improve(double distance, double started_by) const;
+  const Template& tpl() const { return *tpl_; }
+  /// The longest the stream may take for the template (s).
+  double max_span() const { return max_span_; }
 
-/// Per-class thresholds from the database: for each clip, its nearest same-class clip's
-/// subsequence distance; a class's threshold is the `quantile` of those, times `scale`.
+ private:
+  struct Column {
+    double time;
+    std::vector<double> D;      ///< best total cost with key-frame i matched to this frame
+    std::vector<double> first;  ///< time of the frame matched to key-frame 0 on that path
+  };
+  const Template* tpl_;
+  AlignOptions opts_;
+  double penalty(size_t i, double dt) const;
+  std::vector<double> gap_, gap_lo_, gap_hi_;  ///< template gap and allowed stream gap before key-frame i (i >= 1)
+  double max_gap_ = 0.0, max_span_ = 0.0;
+  double lead_ = 0.0, tail_ = 0.0, span_ = 0.0;  ///< template margins and key-frame span (s)
+  std::deque<Column> cols_;
+};
+
+/// The best alignment cost of `tpl` anywhere in a sequence of frames with times (offline, the
+/// same rules as KeyframeAligner). Infinity when no alignment fits.
+double aligned_distance(const Template& tpl, const std::vector<pipeline::FrameFeature>& frames,
+                        const std::vector<double>& times, const FeatureConfig& cfg,
+                        const AlignOptions& opts = {});
+
+/// Per-class thresholds from the database. For each clip, the aligned distance (another
+/// clip's key-frames as the stream) to its nearest same-class clip, W, and to its nearest
+/// clip of another class, B. A class's threshold lies between its spread and its neighbours:
+/// sqrt(W_q * B_(1-q)) with W_q the `quantile` of its W and B_(1-q) the 1-quantile of its B
+/// (W_q alone when the classes overlap), times `scale`. Classes with one clip get none (never
+/// emitted).
 std::map<std::string, double> class_thresholds(const std::vector<Template>& templates,
                                                const FeatureConfig& cfg, double quantile = 0.9,
-                                               double scale = 1.0);
+                                               double scale = 1.0, const AlignOptions& opts = {});
 
 struct RecognizerOptions {
-  double idle_close = 0.35;   ///< s without a new key-frame: pending matches become final
-  double settle = 0.15;       ///< s after a group's end before it is emitted
+  double settle = 0.3;        ///< s without a better alignment before a match is final
   double min_duration = 0.3;  ///< s, shorter matches are ignored
   double keyframe_window = 4.0;
+  double history = 120.0;     ///< s of feature frames kept for the events' key-frames
   bool emit_other = false;    ///< emit matches of the "other" class (distractors) as events
+  AlignOptions align;
 };
 
 /// A live snapshot for the console line.
@@ -123,7 +155,7 @@ struct Candidate {
 
 class OnlineRecognizer {
  public:
-  /// `thresholds` maps class to its threshold on the normalised distance; classes missing from
+  /// `thresholds` maps class to its threshold on the aligned distance; classes missing from
   /// it are never emitted.
   OnlineRecognizer(std::vector<Template> templates, std::map<std::string, double> thresholds,
                    const PipelineConfig& cfg, RecognizerOptions opts = {});
@@ -137,28 +169,31 @@ class OnlineRecognizer {
   const std::map<std::string, double>& thresholds() const { return thresholds_; }
 
  private:
-  struct Pending {
-    const SpringMatcher* m;
-    SpringMatcher::Match match;
-    double start_time, end_time, ratio;
+  struct Track {
+    KeyframeAligner aligner;
+    double threshold;
+    std::optional<KeyframeAligner::Alignment> active;  ///< best under threshold, not yet final
+    double last_ratio = std::numeric_limits<double>::infinity();
   };
-  void collect(const SpringMatcher& m, const SpringMatcher::Match& match);
+  struct Pending {
+    const Track* track;
+    KeyframeAligner::Alignment a;
+    double ratio;
+  };
+  void finalise(Track& tr);
   void emit_ready(double now, bool all, std::vector<InteractionEvent>& out);
-  void trim_history();
+  InteractionEvent make_event(const Pending& p, double now) const;
 
   std::vector<Template> templates_;
   std::map<std::string, double> thresholds_;
   PipelineConfig cfg_;
   RecognizerOptions opts_;
   OnlineKeyframes kf_;
-  std::vector<SpringMatcher> matchers_;
-  std::vector<KeyFrame> history_;  ///< stream key-frames (index = t - history_base_)
-  size_t history_base_ = 0;
-  size_t t_ = 0;                   ///< next stream key-frame index
-  double last_kf_time_ = -1e300, now_ = 0.0;
-  bool idle_flushed_ = true;
+  std::vector<Track> tracks_;
+  std::deque<pipeline::FrameFeature> history_;  ///< valid feature frames of the last opts.history s
+  double now_ = 0.0;
   std::vector<Pending> pending_;
-  double last_emitted_end_ = -1e300;
+  std::vector<std::tuple<std::string, double, double>> emitted_;  ///< label, start, end of emitted matches
 };
 
 }  // namespace bisector::recognizer

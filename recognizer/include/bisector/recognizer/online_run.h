@@ -18,6 +18,7 @@ struct OnlineRunOptions {
   std::string source;            ///< a source spec (replay:FILE?factor=F, polhemus-usb, can:can0, ...)
   std::string db_path;           ///< the interaction database; empty: features only
   std::string rig_path;          ///< rig for hardware sources (replay uses the session's rig)
+  std::string object;            ///< templates of this object only; empty: the rig's object; "*": all
   PipelineConfig cfg;
   RecognizerOptions recognizer;
   std::string record_path;       ///< record raw samples here
@@ -26,6 +27,7 @@ struct OnlineRunOptions {
   bool console = true;           ///< print events (and a status line on a terminal)
   bool log_to_db = true;         ///< write events into the database's interaction log
   bool handle_signals = true;    ///< Ctrl-C / SIGTERM stop the stream and drain
+  bool keep_features = false;    ///< return every feature frame in the result
 };
 
 struct OnlineRunResult {
@@ -35,7 +37,9 @@ struct OnlineRunResult {
   std::map<std::string, double> thresholds;
   std::string threshold_origin;
   size_t templates = 0;
+  std::string object;               ///< the object the templates were restricted to, or empty
   std::string source_description;
+  std::vector<pipeline::FrameFeature> features;  ///< with keep_features, in time order
 };
 
 /// Throws BisectorError on configuration errors (bad spec, missing database, bad rig).

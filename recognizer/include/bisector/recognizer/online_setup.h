@@ -16,11 +16,21 @@ struct RecognizerSetup {
   std::vector<Template> templates;
   std::map<std::string, double> thresholds;  ///< after scale / override
   std::string threshold_origin;  ///< "database", "computed and stored", "config override"
+  std::string object;            ///< the object the templates were restricted to, or empty
 };
 
 /// Loads the multi_pfh clips of `db_path`. Class thresholds come from the database's meta
 /// table; when it has none they are computed (class_thresholds) and stored. The config's
 /// recognizer.threshold_scale multiplies them; recognizer.override_threshold > 0 replaces them.
-Result<RecognizerSetup> load_recognizer(const std::string& db_path, const PipelineConfig& cfg);
+///
+/// `object`: the object on the rig. The IBS feature depends on the object's shape, so when
+/// the database holds clips of that object only those become templates, and the thresholds
+/// are computed from them (and stored under the object's name). Empty, or an object the
+/// database has no clips of: every clip is a template.
+/// The recognizer's options as the pipeline config sets them ([recognizer]).
+RecognizerOptions recognizer_options(const PipelineConfig& cfg);
+
+Result<RecognizerSetup> load_recognizer(const std::string& db_path, const PipelineConfig& cfg,
+                                        const std::string& object = {});
 
 }  // namespace bisector::recognizer

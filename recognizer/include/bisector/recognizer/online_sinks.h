@@ -57,11 +57,20 @@ class DatabaseLogSink : public EventSink {
   std::vector<int64_t> ids_;
 };
 
-/// Keeps the events in memory (tests, the demo's final comparison).
+/// Keeps the events in memory (tests, the demo's final comparison), and with `keep_features`
+/// every feature frame too (for re-running the recognizer with other settings).
 class CollectSink : public EventSink {
  public:
+  explicit CollectSink(bool keep_features = false) : keep_features_(keep_features) {}
   void on_event(const InteractionEvent& e) override { events.push_back(e); }
+  void on_feature(const pipeline::FrameFeature& f) override {
+    if (keep_features_) features.push_back(f);
+  }
   std::vector<InteractionEvent> events;
+  std::vector<pipeline::FrameFeature> features;
+
+ private:
+  bool keep_features_;
 };
 
 /// JSON of one event (no key-frames), shared by the sinks and `bisector live --json`.

@@ -1,0 +1,269 @@
+// Key-frame alignment against the stream, the online recognizer's events, and segment scoring.
+#include <bisector/pipeline/bounded_queue.h>
+#include <bisector/recognizer/online.h>
+#include <bisector/recognizer/online_eval.h>
+
+#include <catch2/catch.hpp>
+
+#include <functional>
+#include <random>
+#include <thread>
+
+using namespace bisector;
+using namespace bisector::recognizer;
+using pipeline::FrameFeature;
+
+namespace {
+
+/// A valid feature whose every level and histogram puts its mass at a position given by `x`
+/// in [0, 1): distances grow with |x - x'| (until the bins stop overlapping).
+FrameFeature feat(double x, double time = 0.0) {
+  FrameFeature f;
+  f.valid = true;
+  f.time = time;
+  for (int r = 0; r < pipeline::kLevelCount; ++r) {
+    const int n = pipeline::kLevelSizes[r];
+    f.V[r].assign(n, 0.0f);
+    const double p = x * (n - 1);
+    const int i = static_cast<int>(p);
+    const double w = p - i;
+    f.V[r][i] += static_cast<float>(1 - w);
+    if (i + 1 < n) f.V[r][i + 1] += static_cast<float>(w);
+  }
+  f.pfh.fill(0.0f);
+  const double p = x * (pipeline::kPfhBins - 1);
+  const int i = static_cast<int>(p);
+  f.pfh[i] += static_cast<float>(1 - (p - i));
+  if (i + 1 < pipeline::kPfhBins) f.pfh[i + 1] += static_cast<float>(p - i);
+  return f;
+}
+
+/// Brute force: every assignment of template key-frames to stream frames, in order, within
+/// the aligner's gap bounds; the best mean cost.
+double brute_align(const Template& tpl, const std::vector<FrameFeature>& stream, const std::vector<double>& times,
+                   const FeatureConfig& cfg, const AlignOptions& o) {
+  const size_t m = tpl.keyframes.size();
+  double best = 1e300;
+  std::vector<size_t> idx(m, 0);
+  std::function<void(size_t, double)> rec = [&](size_t i, double acc) {
+    if (i == m) {
+      best = std::min(best, acc / static_cast<double>(m));
+      return;
+    }
+    for (size_t t = i == 0 ? 0 : idx[i - 1]; t < stream.size(); ++t) {
+      if (i > 0) {
+        const double g = tpl.keyframe_times[i] - tpl.keyframe_times[i - 1];
+        const double dt = times[t] - times[idx[i - 1]];
+        if (dt < std::max(0.0, g * o.min_stretch - o.slack) || dt > g * o.max_stretch + o.slack) continue;
+      }
+      idx[i] = t;
+      rec(i + 1, acc + pipeline::frame_distance(stream[t], tpl.keyframes[i], cfg));
+    }
+  };
+  rec(0, 0.0);
+  return best;
+}
+
+Template tpl_of(int64_t id, std::string label, std::vector<double> xs, double t0 = 0.0, double dt = 0.5) {
+  Template t;
+  t.clip_id = id;
+  t.label = std::move(label);
+  t.object = "box";
+  for (size_t i = 0; i < xs.size(); ++i) {
+    t.keyframes.push_back(feat(xs[i]));
+    t.keyframe_times.push_back(t0 + dt * static_cast<double>(i));
+  }
+  t.start = t0 - 0.2;
+  t.end = t0 + dt * static_cast<double>(xs.size() - 1) + 0.3;
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("the aligner's distance equals the brute-force best ordered assignment within the gap bounds") {
+  FeatureConfig cfg;
+  AlignOptions o;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 0.999), gap(0.05, 0.4);
+  int finite = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    std::vector<FrameFeature> stream;
+    std::vector<double> times;
+    double t = 0;
+    for (int i = 0; i < 14; ++i) {
+      stream.push_back(feat(u(rng)));
+      times.push_back(t);
+      t += gap(rng);
+    }
+    Template tpl = tpl_of(1, "a", {u(rng), u(rng), u(rng), u(rng)}, 0.0, 0.2 + 0.8 * u(rng));
+    const double brute = brute_align(tpl, stream, times, cfg, o);
+    const double fast = aligned_distance(tpl, stream, times, cfg, o);
+    if (brute > 1e299) {
+      CHECK(std::isinf(fast));
+    } else {
+      ++finite;
+      CHECK(fast == Approx(brute).epsilon(1e-9));
+    }
+  }
+  CHECK(finite > 20);
+}
+
+TEST_CASE("the aligner finds a template played slower, with its time extent") {
+  FeatureConfig cfg;
+  Template tpl = tpl_of(1, "pick_up", {0.1, 0.3, 0.5, 0.7}, 10.0, 0.5);  // key-frames 10.0 .. 11.5 s
+  KeyframeAligner al(&tpl);
+  // Idle, then the template at 1.4x its duration from 3.0 s (key-frames at 3.0, 3.7, 4.4, 5.1).
+  std::vector<std::pair<double, double>> stream;  // time, x
+  for (double t = 0; t < 3.0 - 1e-9; t += 0.1) stream.push_back({t, 0.95});
+  for (double t = 3.0; t < 5.15; t += 0.1) stream.push_back({t, 0.1 + 0.6 * (t - 3.0) / 2.1});
+  for (double t = 5.2; t < 7.0; t += 0.1) stream.push_back({t, 0.95});
+  std::optional<KeyframeAligner::Alignment> best;
+  std::vector<double> cost(4);
+  for (auto [t, x] : stream) {
+    for (size_t i = 0; i < 4; ++i) cost[i] = pipeline::frame_distance(feat(x, t), tpl.keyframes[i], cfg);
+    if (auto a = al.push(t, cost); a && (!best || a->distance < best->distance)) best = a;
+  }
+  REQUIRE(best);
+  CHECK(best->distance < 1e-3);
+  CHECK(best->first_time == Approx(3.0).margin(0.06));
+  CHECK(best->last_time == Approx(5.1).margin(0.06));
+  // The template's margins (0.2 s before, 0.3 s after its key-frames), stretched 1.4x.
+  CHECK(best->start == Approx(3.0 - 0.2 * 1.4).margin(0.1));
+  CHECK(best->end == Approx(5.1 + 0.3 * 1.4).margin(0.1));
+}
+
+TEST_CASE("the online recognizer emits one event of the matching class, not the reversed one") {
+  PipelineConfig cfg;
+  cfg.keyframes.threshold = 0.01;
+  std::vector<Template> tpls = {
+      tpl_of(1, "pick_up", {0.1, 0.3, 0.5, 0.7}, 0.0, 0.2),
+      tpl_of(2, "pick_up", {0.12, 0.32, 0.52, 0.72}, 0.0, 0.2),
+      tpl_of(3, "put_down", {0.7, 0.5, 0.3, 0.1}, 0.0, 0.2),
+  };
+  std::map<std::string, double> thr = {{"pick_up", 0.01}, {"put_down", 0.01}};
+  RecognizerOptions ro;
+  ro.min_duration = 0.2;
+  ro.align.stretch_penalty = 0.002;  // among equally good alignments, the clip's own pace
+  OnlineRecognizer rec(tpls, thr, cfg, ro);
+  std::vector<InteractionEvent> events;
+  double t = 0;
+  auto feed = [&](double x, double dur) {
+    for (double e = t + dur; t < e - 1e-9; t += 0.05)
+      for (auto& ev : rec.push(feat(x, t))) events.push_back(ev);
+  };
+  feed(0.95, 1.0);  // idle far from both templates
+  feed(0.1, 0.2);
+  feed(0.3, 0.2);
+  feed(0.5, 0.2);
+  feed(0.7, 0.2);
+  feed(0.95, 1.5);  // idle: the match becomes final
+  for (auto& ev : rec.finish()) events.push_back(ev);
+  REQUIRE(events.size() == 1);
+  CHECK(events[0].label == "pick_up");
+  CHECK(events[0].start_time == Approx(1.0 - 0.2).margin(0.15));
+  CHECK(events[0].end_time == Approx(1.6 + 0.3).margin(0.15));
+  CHECK(events[0].emitted_at < 2.4);  // soon after the end, not at the end of the stream
+  CHECK(events[0].score < 1.0);
+  CHECK_FALSE(events[0].keyframes.empty());
+}
+
+TEST_CASE("the online recognizer reports each occurrence once, however many templates match it") {
+  PipelineConfig cfg;
+  cfg.keyframes.threshold = 0.01;
+  std::vector<Template> tpls;
+  for (int k = 0; k < 4; ++k) tpls.push_back(tpl_of(k + 1, "hold", {0.4 + 0.01 * k, 0.45 + 0.01 * k}, 0.0, 0.5));
+  RecognizerOptions ro;
+  ro.min_duration = 0.2;
+  OnlineRecognizer rec(tpls, {{"hold", 0.02}}, cfg, ro);
+  std::vector<InteractionEvent> events;
+  double t = 0;
+  auto feed = [&](double x0, double x1, double dur) {
+    for (double s = t, e = t + dur; t < e - 1e-9; t += 0.05)
+      for (auto& ev : rec.push(feat(x0 + (x1 - x0) * (t - s) / dur, t))) events.push_back(ev);
+  };
+  feed(0.95, 0.95, 1.0);
+  feed(0.4, 0.47, 1.0);  // one occurrence
+  feed(0.95, 0.95, 2.0);
+  feed(0.4, 0.47, 1.2);  // another
+  feed(0.95, 0.95, 2.0);
+  for (auto& ev : rec.finish()) events.push_back(ev);
+  REQUIRE(events.size() == 2);
+  CHECK(events[0].end_time < events[1].start_time);
+  CHECK(events[0].start_time == Approx(1.0).margin(0.5));
+  CHECK(events[1].start_time == Approx(4.0).margin(0.5));
+}
+
+TEST_CASE("class thresholds lie between a class's spread and its nearest other class") {
+  FeatureConfig cfg;
+  std::vector<Template> tpls = {
+      tpl_of(1, "a", {0.1, 0.2}), tpl_of(2, "a", {0.11, 0.21}), tpl_of(3, "a", {0.13, 0.22}),
+      tpl_of(4, "b", {0.8, 0.6}), tpl_of(5, "c", {0.5, 0.5}),
+  };
+  auto thr = class_thresholds(tpls, cfg, 1.0);
+  REQUIRE(thr.count("a"));
+  CHECK_FALSE(thr.count("b"));  // one clip: no threshold, never emitted
+  double within = 0, between = 1e300;
+  for (int i = 0; i < 3; ++i) {
+    double w = 1e300;
+    for (int j = 0; j < 3; ++j)
+      if (i != j) w = std::min(w, aligned_distance(tpls[i], tpls[j].keyframes, tpls[j].keyframe_times, cfg));
+    within = std::max(within, w);  // quantile 1: the largest
+    for (int j = 3; j < 5; ++j)
+      between = std::min(between, aligned_distance(tpls[i], tpls[j].keyframes, tpls[j].keyframe_times, cfg));
+  }
+  REQUIRE(between > within);
+  CHECK(thr["a"] == Approx(std::sqrt(within * between)).epsilon(1e-9));
+}
+
+TEST_CASE("incremental key-frames skip near-duplicates and invalid frames") {
+  KeyframeConfig k;
+  k.threshold = 0.01;
+  FeatureConfig f;
+  OnlineKeyframes kf(k, f, 10.0);
+  int n = 0;
+  for (double x : {0.1, 0.1, 0.1, 0.5, 0.5, 0.1, 0.9})
+    if (kf.push(feat(x))) ++n;
+  FrameFeature bad;
+  CHECK_FALSE(kf.push(bad));
+  CHECK(n == 3);
+  CHECK(kf.invalid() == 1);
+}
+
+TEST_CASE("segment scoring: IoU >= 0.5 and same class, one to one") {
+  std::vector<TruthSegment> truth = {{"pick_up", 1, 3}, {"put_down", 5, 7}, {"other", 8, 9}};
+  auto ev = [](std::string l, double a, double b, double at) {
+    InteractionEvent e;
+    e.label = std::move(l);
+    e.start_time = a;
+    e.end_time = b;
+    e.emitted_at = at;
+    return e;
+  };
+  auto s = score_events({ev("pick_up", 1.2, 3.1, 3.4), ev("pick_up", 1.1, 3.0, 3.5), ev("hold", 5, 7, 7.2)}, truth);
+  CHECK(s.tp == 1);
+  CHECK(s.fp == 2);
+  CHECK(s.fn == 1);
+  CHECK(s.precision == Approx(1.0 / 3));
+  CHECK(s.recall == Approx(0.5));
+  CHECK(s.median_latency == Approx(0.5));  // the best-IoU event (1.1-3.0) wins, emitted at 3.5
+  CHECK(interval_iou(0, 2, 1, 3) == Approx(1.0 / 3));
+}
+
+TEST_CASE("bounded queue: waiting producer is lossless, live producer drops the oldest") {
+  pipeline::BoundedQueue<int> lossless(2, pipeline::Backpressure::wait);
+  std::thread producer([&] {
+    for (int i = 0; i < 100; ++i) lossless.push(i);
+    lossless.close();
+  });
+  std::vector<int> got;
+  while (!lossless.closed_and_empty())
+    if (auto v = lossless.pop(std::chrono::milliseconds(10))) got.push_back(*v);
+  producer.join();
+  REQUIRE(got.size() == 100);
+  for (int i = 0; i < 100; ++i) CHECK(got[i] == i);
+
+  pipeline::BoundedQueue<int> live(3, pipeline::Backpressure::drop_oldest);
+  for (int i = 0; i < 10; ++i) live.push(i);
+  CHECK(live.dropped() == 7);
+  CHECK(*live.pop(std::chrono::milliseconds(0)) == 7);
+}
