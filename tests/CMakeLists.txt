@@ -6,7 +6,7 @@ add_library(bisector_catch_main OBJECT catch_main.cpp)
 target_link_libraries(bisector_catch_main PUBLIC Catch2::Catch2)
 
 # Whole-dataset checks: run in the normal build, left out of the sanitizer pass (-LE slow).
-set(BISECTOR_SLOW_TESTS test_synth)
+set(BISECTOR_SLOW_TESTS test_synth test_continuous_replay)
 set(BISECTOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
 function(bisector_add_test src)
   get_filename_component(dir ${src} DIRECTORY)
