@@ -116,7 +116,8 @@ PipelineConfig parse_or_throw(const toml::table& root, const std::string& source
                 {"max_stretch", &r.max_stretch, 1, 100},
                 {"stretch_slack", &r.stretch_slack, 0, 100},
                 {"stretch_penalty", &r.stretch_penalty, 0, 1e6},
-                {"settle", &r.settle, 0, 100}},
+                {"settle", &r.settle, 0, 100},
+                {"max_wait", &r.max_wait, 0, 1e6}},
                source);
   auto& l = c.live;
   read_section(root, "live",

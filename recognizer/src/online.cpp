@@ -302,10 +302,11 @@ std::vector<InteractionEvent> OnlineRecognizer::push(const pipeline::FrameFeatur
     }
   }
   // Final once it has settled and no path still in progress that shares its time could end
-  // better (the remaining key-frames cost at least 0).
+  // better (the remaining key-frames cost at least 0), or at the latest max_wait later.
   for (Track& tr : tracks_)
     if (tr.active && now_ - tr.active->last_time > opts_.settle &&
-        !tr.aligner.could_improve(tr.active->distance, tr.active->last_time))
+        (now_ - tr.active->last_time > opts_.settle + opts_.max_wait ||
+         !tr.aligner.could_improve(tr.active->distance, tr.active->last_time)))
       finalise(tr);
   emit_ready(now_, false, out);
   return out;

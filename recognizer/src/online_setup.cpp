@@ -20,6 +20,7 @@ RecognizerOptions recognizer_options(const PipelineConfig& cfg) {
   const RecognizerConfig& rc = cfg.recognizer;
   ro.min_duration = rc.min_duration;
   ro.settle = rc.settle;
+  ro.max_wait = rc.max_wait;
   ro.align.min_stretch = rc.min_stretch;
   ro.align.max_stretch = rc.max_stretch;
   ro.align.slack = rc.stretch_slack;

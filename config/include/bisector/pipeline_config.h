@@ -50,6 +50,7 @@ struct RecognizerConfig {
   double stretch_slack = 0.3;      ///< s, added to each gap's allowed range either way
   double stretch_penalty = 0.002;  ///< per |ln(stream gap / clip gap)|, in frame-distance units
   double settle = 0.3;             ///< s without a better match before it is final
+  double max_wait = 10.0;          ///< s after settling: final even if a longer match might still beat it
 };
 
 struct LiveConfig {

@@ -139,6 +139,7 @@ std::map<std::string, double> class_thresholds(const std::vector<Template>& temp
 
 struct RecognizerOptions {
   double settle = 0.3;        ///< s without a better alignment before a match is final
+  double max_wait = 1e9;      ///< s after settling, final even if a path in progress might still beat it
   double min_duration = 0.3;  ///< s, shorter matches are ignored
   double keyframe_window = 4.0;
   double history = 120.0;     ///< s of feature frames kept for the events' key-frames
