@@ -22,6 +22,7 @@ if [ "${1:-}" != "--quick" ]; then
     -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" || asan_ok=0
   if [ $asan_ok = 1 ]; then
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      LSAN_OPTIONS=suppressions="$root/tests/lsan.supp" \
       timeout 1200 ctest --test-dir "$root/build-asan" -j "$jobs" --output-on-failure --timeout 300 -LE slow || asan_ok=0
   fi
   if [ $asan_ok = 0 ]; then

@@ -20,9 +20,11 @@ function(bisector_add_test src)
     BISECTOR_BINARY="$<TARGET_FILE:bisector>"
     BISECTOR_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
   add_dependencies(${tgt} bisector)
+  # One label per test: catch_discover_tests splits a list value into separate property
+  # arguments (so "replay;slow" set only "replay", and the sanitizer pass ran the slow tests).
   set(labels ${folder})
   if(base IN_LIST BISECTOR_SLOW_TESTS)
-    list(APPEND labels slow)
+    set(labels slow)
   endif()
   catch_discover_tests(${tgt} TEST_PREFIX "${folder}/" PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
   set(BISECTOR_LAST_TEST ${tgt} PARENT_SCOPE)

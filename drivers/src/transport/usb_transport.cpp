@@ -13,6 +13,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <mutex>
 #include <thread>
 
@@ -191,7 +192,13 @@ class UsbTransport final : public ByteTransport {
     }
     for (unsigned k = 0; k < o.transfers; ++k) {
       libusb_transfer* x = libusb_alloc_transfer(0);
-      auto* buf = new unsigned char[o.transfer_size];
+      // LIBUSB_TRANSFER_FREE_BUFFER makes libusb free() the buffer: it must come from malloc.
+      auto* buf = static_cast<unsigned char*>(std::malloc(o.transfer_size));
+      if (!x || !buf) {
+        libusb_free_transfer(x);
+        std::free(buf);
+        throw BisectorError("cannot allocate a USB transfer of " + std::to_string(o.transfer_size) + " bytes");
+      }
       libusb_fill_bulk_transfer(x, h_, ep_.in, buf, static_cast<int>(o.transfer_size),
                                 &UsbTransport::on_transfer, this, 0);
       x->flags |= LIBUSB_TRANSFER_FREE_BUFFER;
