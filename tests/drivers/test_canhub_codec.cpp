@@ -146,7 +146,8 @@ TEST_CASE("candump lines parse and format like can-utils") {
   CHECK(ef->frame.id == 4);
   CHECK(format_candump_line(*ef) == "(0000000001.000000) can0 20000004#0004000000000000");
   // Found by fuzz_candump: a NUL inside the interface name did not survive formatting.
-  CHECK_FALSE(parse_candump_line(std::string("(1.000000) ca\x01\0\0n0 080#00", 29), "x", 1).ok());
+  static constexpr char kNulName[] = "(1.000000) ca\x01\0\0n0 080#00";
+  CHECK_FALSE(parse_candump_line(std::string(kNulName, sizeof kNulName - 1), "x", 1).ok());
   auto rtr = parse_candump_line("(1.000000) can0 700#R", "x", 5);
   REQUIRE(rtr.ok());
   CHECK(rtr->frame.rtr);
