@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <iostream>
 
@@ -35,12 +36,29 @@ struct Replayed {
   std::string object;  // the templates' object ("" = all)
 };
 
-std::vector<recognizer::InteractionEvent> rerun(const Replayed& r, const std::string& db,
-                                                const PipelineConfig& cfg) {
-  auto setup = recognizer::load_recognizer(db, cfg, r.object);
-  if (!setup) throw BisectorError(setup.error());
-  recognizer::RecognizerOptions ro = recognizer::recognizer_options(cfg);
-  recognizer::OnlineRecognizer rec(std::move(setup->templates), setup->thresholds, cfg, ro);
+/// The database's templates and thresholds under `cfg`, loaded once per object.
+class Setups {
+ public:
+  Setups(std::string db, PipelineConfig cfg) : db_(std::move(db)), cfg_(std::move(cfg)) {}
+  const recognizer::RecognizerSetup& get(const std::string& object) {
+    auto it = by_object_.find(object);
+    if (it != by_object_.end()) return it->second;
+    auto setup = recognizer::load_recognizer(db_, cfg_, object);
+    if (!setup) throw BisectorError(setup.error());
+    return by_object_.emplace(object, std::move(setup).value()).first->second;
+  }
+  const PipelineConfig& cfg() const { return cfg_; }
+
+ private:
+  std::string db_;
+  PipelineConfig cfg_;
+  std::map<std::string, recognizer::RecognizerSetup> by_object_;
+};
+
+std::vector<recognizer::InteractionEvent> rerun(const Replayed& r, Setups& setups) {
+  const auto& setup = setups.get(r.object);
+  recognizer::OnlineRecognizer rec(setup.templates, setup.thresholds, setups.cfg(),
+                                   recognizer::recognizer_options(setups.cfg()));
   std::vector<recognizer::InteractionEvent> out;
   for (const auto& f : r.features)
     for (auto& e : rec.push(f)) out.push_back(std::move(e));
@@ -48,10 +66,10 @@ std::vector<recognizer::InteractionEvent> rerun(const Replayed& r, const std::st
   return out;
 }
 
-void explain(const std::vector<Replayed>& kept, const std::string& db, const PipelineConfig& cfg) {
+void explain(const std::vector<Replayed>& kept, Setups& setups) {
+  const PipelineConfig& cfg = setups.cfg();
   for (const auto& r : kept) {
-    auto setup = recognizer::load_recognizer(db, cfg, r.object);
-    if (!setup) throw BisectorError(setup.error());
+    const recognizer::RecognizerSetup* setup = &setups.get(r.object);
     std::cout << fmt::format("\n{}: {} feature frames\n", r.file, r.features.size());
     for (const auto& t : r.truth) {
       std::vector<pipeline::FrameFeature> inside;
@@ -176,7 +194,10 @@ void register_eval_online(CLI::App& app) {
         "\nsegments: precision {:.3f}  recall {:.3f}  F1 {:.3f}  median latency {:.3f} s  ({} sessions, "
         "{:.0f} s replayed in {:.1f} s)\n",
         total.precision, total.recall, total.f1, total.median_latency, files.size(), stream, wall);
-    if (a->explain) explain(kept, a->db, cfg);
+    if (a->explain) {
+      Setups setups(a->db, cfg);
+      explain(kept, setups);
+    }
     if (!a->sweep.empty()) {
       std::cout << fmt::format("\n{:>8} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "scale", "TP",
                                "FP", "FN", "precision", "recall", "F1", "latency");
@@ -188,7 +209,8 @@ void register_eval_online(CLI::App& app) {
         c.recognizer.threshold_scale = scale;
         c.recognizer.stretch_penalty = penalty;
         recognizer::OnlineScore sc;
-        for (const auto& r : kept) sc.add(recognizer::score_events(rerun(r, a->db, c), r.truth));
+        Setups setups(a->db, c);
+        for (const auto& r : kept) sc.add(recognizer::score_events(rerun(r, setups), r.truth));
         sc.finalise();
         std::cout << fmt::format("{:>8.5f} {:>8.3f} {:>4} {:>4} {:>4} {:>9.3f} {:>7.3f} {:>6.3f} {:>7.2f}s\n", penalty, scale, sc.tp,
                                  sc.fp, sc.fn, sc.precision, sc.recall, sc.f1, sc.median_latency);

@@ -374,25 +374,33 @@ Result<std::optional<std::string>> Database::meta(const std::string& key) {
   return std::optional<std::string>(s.text(0));
 }
 
-Status Database::set_class_threshold(const std::string& label, double value) {
+namespace {
+std::string threshold_prefix(const std::string& object) {
+  return object.empty() ? "threshold." : "threshold@" + object + ".";
+}
+}  // namespace
+
+Status Database::set_class_threshold(const std::string& label, double value, const std::string& object) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", value);
-  return set_meta("threshold." + label, buf);
+  return set_meta(threshold_prefix(object) + label, buf);
 }
 
-Result<std::optional<double>> Database::class_threshold(const std::string& label) {
-  auto v = meta("threshold." + label);
+Result<std::optional<double>> Database::class_threshold(const std::string& label, const std::string& object) {
+  auto v = meta(threshold_prefix(object) + label);
   if (!v.ok()) return v.error();
   if (!*v) return std::optional<double>{};
   return std::optional<double>(std::strtod((*v)->c_str(), nullptr));
 }
 
-Result<std::map<std::string, double>> Database::class_thresholds() {
-  Stmt s(impl_->db, "SELECT key, value FROM meta WHERE key LIKE 'threshold.%' ORDER BY key");
+Result<std::map<std::string, double>> Database::class_thresholds(const std::string& object) {
+  const std::string prefix = threshold_prefix(object);
+  Stmt s(impl_->db, "SELECT key, value FROM meta WHERE substr(key, 1, ?) = ? ORDER BY key");
+  s.bind(1, static_cast<int64_t>(prefix.size())).bind(2, prefix);
   std::map<std::string, double> out;
   int rc;
   while ((rc = s.step()) == SQLITE_ROW)
-    out[s.text(0).substr(10)] = std::strtod(s.text(1).c_str(), nullptr);
+    out[s.text(0).substr(prefix.size())] = std::strtod(s.text(1).c_str(), nullptr);
   if (rc != SQLITE_DONE) return impl_->err("cannot read thresholds");
   return out;
 }

@@ -43,15 +43,18 @@ std::optional<KeyFrame> OnlineKeyframes::push(const pipeline::FrameFeature& f) {
 
 // ---------------------------------------------------------------- KeyframeAligner
 
+std::vector<double> keyframe_times_of(const Template& t) {
+  const size_t m = t.keyframes.size();
+  if (t.keyframe_times.size() == m) return t.keyframe_times;
+  std::vector<double> tau(m, t.start);
+  const double len = t.end > t.start ? t.end - t.start : 0.1 * static_cast<double>(m > 1 ? m - 1 : 0);
+  for (size_t i = 1; i < m; ++i) tau[i] = t.start + len * static_cast<double>(i) / static_cast<double>(m - 1);
+  return tau;
+}
+
 KeyframeAligner::KeyframeAligner(const Template* tpl, const AlignOptions& opts) : tpl_(tpl), opts_(opts) {
   const size_t m = tpl->keyframes.size();
-  std::vector<double> tau(m, 0.0);
-  if (tpl->keyframe_times.size() == m) {
-    tau = tpl->keyframe_times;
-  } else if (m > 1) {
-    const double len = tpl->end > tpl->start ? tpl->end - tpl->start : 0.1 * static_cast<double>(m - 1);
-    for (size_t i = 0; i < m; ++i) tau[i] = tpl->start + len * static_cast<double>(i) / static_cast<double>(m - 1);
-  }
+  const std::vector<double> tau = keyframe_times_of(*tpl);
   gap_lo_.assign(m, 0.0);
   gap_hi_.assign(m, 0.0);
   gap_.assign(m, 0.0);
@@ -141,16 +144,9 @@ double aligned_distance(const Template& tpl, const std::vector<pipeline::FrameFe
 
 std::map<std::string, double> class_thresholds(const std::vector<Template>& templates, const FeatureConfig& cfg,
                                                double q, double scale, const AlignOptions& opts) {
-  // Another clip's key-frames as the stream, with their times.
-  auto times_of = [](const Template& b) {
-    std::vector<double> times = b.keyframe_times;
-    if (times.size() != b.keyframes.size()) {  // evenly over the segment, as the aligner reads it
-      times.assign(b.keyframes.size(), b.start);
-      for (size_t i = 1; i < times.size(); ++i)
-        times[i] = b.start + (b.end - b.start) * static_cast<double>(i) / static_cast<double>(times.size() - 1);
-    }
-    return times;
-  };
+  // Another clip's key-frames as the stream, with their times (once per clip).
+  std::vector<std::vector<double>> times(templates.size());
+  for (size_t k = 0; k < templates.size(); ++k) times[k] = keyframe_times_of(templates[k]);
   std::map<std::string, std::vector<const Template*>> by_class;
   for (const auto& t : templates)
     if (!t.keyframes.empty()) by_class[t.label].push_back(&t);
@@ -160,9 +156,10 @@ std::map<std::string, double> class_thresholds(const std::vector<Template>& temp
     std::vector<double> within, between;
     for (const Template* a : clips) {
       double w = kInf, b = kInf;
-      for (const auto& other : templates) {
+      for (size_t k = 0; k < templates.size(); ++k) {
+        const Template& other = templates[k];
         if (&other == a || other.keyframes.empty()) continue;
-        const double d = aligned_distance(*a, other.keyframes, times_of(other), cfg, opts);
+        const double d = aligned_distance(*a, other.keyframes, times[k], cfg, opts);
         if (other.label == label) w = std::min(w, d);
         else b = std::min(b, d);
       }
@@ -207,6 +204,7 @@ OnlineRecognizer::OnlineRecognizer(std::vector<Template> templates, std::map<std
     auto it = thresholds_.find(t.label);
     if (it == thresholds_.end() || t.keyframes.empty() || !(it->second > 0.0)) continue;
     tracks_.push_back(Track{KeyframeAligner(&t, opts_.align), it->second, std::nullopt});
+    max_span_ = std::max(max_span_, tracks_.back().aligner.max_span());
   }
 }
 
@@ -276,9 +274,7 @@ void OnlineRecognizer::emit_ready(double now, bool all, std::vector<InteractionE
   }
   pending_ = std::move(keep);
   // Emitted matches only matter while new ones can overlap them.
-  double horizon = 0.0;
-  for (const Track& tr : tracks_) horizon = std::max(horizon, tr.aligner.max_span());
-  std::erase_if(emitted_, [&](const auto& e) { return std::get<2>(e) < now - horizon - opts_.settle - 1.0; });
+  std::erase_if(emitted_, [&](const auto& e) { return std::get<2>(e) < now - max_span_ - opts_.settle - 1.0; });
 }
 
 std::vector<InteractionEvent> OnlineRecognizer::push(const pipeline::FrameFeature& f) {

@@ -6,8 +6,6 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <cstdlib>
-#include <string_view>
 
 namespace bisector::recognizer {
 namespace {
@@ -56,56 +54,32 @@ Result<RecognizerSetup> load_recognizer(const std::string& db_path, const Pipeli
       r.object = object;
     }
   }
-  // Thresholds are stored per template set: all clips, or one object's.
-  const std::string key = r.object.empty() ? "thresholds" : "thresholds." + r.object;
+  // Thresholds are stored per template set: all clips, or one object's; with what made them.
+  const std::string made_key = r.object.empty() ? "thresholds.clip_count" : "thresholds." + r.object + ".clip_count";
 
   std::map<std::string, double> base;
   if (cfg.recognizer.override_threshold > 0) {
     for (const auto& t : r.templates) base[t.label] = cfg.recognizer.override_threshold;
     r.threshold_origin = "config override";
   } else {
-    // All clips: the thresholds are the database's class thresholds. One object's clips: they
-    // are kept in meta "thresholds.<object>" as "label=value;...".
-    std::map<std::string, double> stored;
-    if (r.object.empty()) {
-      auto all = db->class_thresholds();
-      if (!all) return all.error();
-      stored = *all;
-    } else if (auto packed = db->meta(key); !packed) {
-      return packed.error();
-    } else if (packed->has_value()) {
-      std::string_view rest = **packed;
-      while (!rest.empty()) {
-        const auto semi = rest.find(';');
-        const std::string_view item = rest.substr(0, semi);
-        const auto eq = item.find('=');
-        if (eq != std::string_view::npos)
-          stored[std::string(item.substr(0, eq))] = std::strtod(std::string(item.substr(eq + 1)).c_str(), nullptr);
-        rest = semi == std::string_view::npos ? std::string_view{} : rest.substr(semi + 1);
-      }
-    }
+    auto stored = db->class_thresholds(r.object);
+    if (!stored) return stored.error();
     // Stored thresholds are valid for the clips and the rule they were computed with.
     const AlignOptions al = recognizer_options(cfg).align;
     const std::string made_from = fmt::format("{} clips, {}, stretch {:g}-{:g} slack {:g} penalty {:g}",
                                               r.templates.size(), kThresholdRule, al.min_stretch, al.max_stretch,
                                               al.slack, al.stretch_penalty);
-    auto count = db->meta(key + ".clip_count");
+    auto count = db->meta(made_key);
     const bool fresh = count.ok() && count->has_value() && **count == made_from;
-    if (!stored.empty() && fresh) {
-      base = stored;
+    if (!stored->empty() && fresh) {
+      base = *stored;
       r.threshold_origin = "database";
     } else {
       spdlog::info("computing class thresholds from {} clips (stored in the database)", r.templates.size());
       base = class_thresholds(r.templates, cfg.feature, 0.9, 1.0, al);
-      if (r.object.empty()) {
-        for (const auto& [label, v] : base)
-          if (auto st = db->set_class_threshold(label, v); !st) return st.error();
-      } else {
-        std::string packed;
-        for (const auto& [label, v] : base) packed += fmt::format("{}{}={:.17g}", packed.empty() ? "" : ";", label, v);
-        if (auto st = db->set_meta(key, packed); !st) return st.error();
-      }
-      if (auto st = db->set_meta(key + ".clip_count", made_from); !st)
+      for (const auto& [label, v] : base)
+        if (auto st = db->set_class_threshold(label, v, r.object); !st) return st.error();
+      if (auto st = db->set_meta(made_key, made_from); !st)
         return st.error();
       r.threshold_origin = "computed and stored";
     }

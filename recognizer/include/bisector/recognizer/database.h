@@ -117,10 +117,11 @@ class Database {
   /// Adds one clip (with its key-frames) outside any session; returns its id.
   Result<int64_t> add_clip(const ClipRecord& clip);
 
-  // --- thresholds (meta table, key "threshold.<class>") ---
-  Status set_class_threshold(const std::string& label, double value);
-  Result<std::optional<double>> class_threshold(const std::string& label);
-  Result<std::map<std::string, double>> class_thresholds();
+  // --- thresholds (meta table, key "threshold.<class>"; for one object's clips
+  // "threshold@<object>.<class>") ---
+  Status set_class_threshold(const std::string& label, double value, const std::string& object = {});
+  Result<std::optional<double>> class_threshold(const std::string& label, const std::string& object = {});
+  Result<std::map<std::string, double>> class_thresholds(const std::string& object = {});
 
   // --- interaction log ---
   Result<int64_t> log_interaction(const LoggedInteraction& e);

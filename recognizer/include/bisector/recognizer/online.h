@@ -70,6 +70,10 @@ class OnlineKeyframes {
   uint64_t invalid_ = 0, count_ = 0;
 };
 
+/// When each of a template's key-frames happened: its keyframe_times, or (without them) the
+/// key-frames spread evenly over its segment.
+std::vector<double> keyframe_times_of(const Template& t);
+
 /// How far an alignment may stretch a template in time.
 struct AlignOptions {
   double min_stretch = 0.5;  ///< stream gap / template gap between consecutive key-frames, at least
@@ -194,6 +198,7 @@ class OnlineRecognizer {
   std::deque<pipeline::FrameFeature> history_;  ///< valid feature frames of the last opts.history s
   double now_ = 0.0;
   std::vector<Pending> pending_;
+  double max_span_ = 0.0;  ///< s, the longest any template's alignment may take
   std::vector<std::tuple<std::string, double, double>> emitted_;  ///< label, start, end of emitted matches
 };
 
