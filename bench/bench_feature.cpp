@@ -5,6 +5,7 @@
 // Frames: the synthetic dataset's clips (replay/synth.h), else CMU BVH with a scripted box.
 #include <bisector/pipeline/feature.h>
 #include <bisector/pipeline/ibs.h>
+#include <bisector/pipeline/pfh.h>
 #include <bisector/replay/synth.h>
 #include <bisector/replay/synth_objects.h>
 
@@ -16,8 +17,10 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <malloc.h>
+#include <vector>
 
 // Heap accounting by interposing malloc (qhull allocates with malloc, C++ with new, which
 // ends in malloc), for "peak memory per frame". Not under ASan, which owns malloc itself.
@@ -140,8 +143,11 @@ bool synthetic_sets(Data& d) {
       f.object_valid = true;
       s.frames.push_back(f);
     }
-    s.culled = std::make_unique<FeatureEngine>(s.rig, culled_cfg);
-    s.full = std::make_unique<FeatureEngine>(s.rig, full_cfg);
+    auto object = ObjectModel::from_rig(s.rig, culled_cfg.sampling);
+    if (!object) return false;
+    auto shared = std::make_shared<const ObjectModel>(std::move(object).value());
+    s.culled = std::make_unique<FeatureEngine>(s.rig, culled_cfg, shared);
+    s.full = std::make_unique<FeatureEngine>(s.rig, full_cfg, shared);
     d.sets.push_back(std::move(s));
   }
   d.source = "synthetic dataset (replay::synth), " + std::to_string(d.sets.size()) + " clips";
@@ -226,11 +232,54 @@ void BM_FrameFull(benchmark::State& state) {
 }
 BENCHMARK(BM_FrameFull)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
-double seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+// The PFH of 1000 points drawn on a frame's IBS, on each instruction set the CPU has.
+void BM_PfhHistogram(benchmark::State& state) {
+  Data& d = data();
+  if (d.sets.empty()) {
+    state.SkipWithError("no frames");
+    return;
+  }
+  const FrameIbs a = d.sets[0].culled->analyse(d.sets[0].frames[d.sets[0].frames.size() / 2]);
+  const OrientedPoints pts = sample_ibs(a.ibs, a.weights, 1000, 1);
+  const PfhIsa isa = static_cast<PfhIsa>(state.range(0));
+  std::array<float, 125> h{};
+  if (!pfh_histogram_with(pts, isa, h)) {
+    state.SkipWithError("the CPU lacks this instruction set");
+    return;
+  }
+  for (auto _ : state) {
+    pfh_histogram_with(pts, isa, h);
+    benchmark::DoNotOptimize(h);
+  }
+  state.SetLabel(isa == PfhIsa::sse2 ? "sse2" : isa == PfhIsa::avx2 ? "avx2" : "avx512");
+}
+BENCHMARK(BM_PfhHistogram)
+    ->Arg(static_cast<int>(PfhIsa::sse2))
+    ->Arg(static_cast<int>(PfhIsa::avx2))
+    ->Arg(static_cast<int>(PfhIsa::avx512))
+    ->Unit(benchmark::kMillisecond);
+
+// CPU time of the calling thread: "per core", and not inflated when other processes share
+// the machine (wall time is reported beside it).
+double cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+double wall_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// The summary the goals are judged on: same frames, same process, one core.
+struct Spread {
+  double min = 0, median = 0, max = 0;
+};
+Spread spread(std::vector<double> v) {
+  if (v.empty()) return {};
+  std::sort(v.begin(), v.end());
+  return {v.front(), v[v.size() / 2], v.back()};
+}
+
+// The summary the goals are judged on: same frames, same process, one thread.
 void summary() {
   Data& d = data();
   if (d.sets.empty()) {
@@ -238,31 +287,39 @@ void summary() {
     return;
   }
   const int reps = 3;
-  double t_culled = 0, t_full = 0, t_delaunay = 0;
+  double cpu_culled = 0, cpu_full = 0, cpu_delaunay = 0, wall_culled = 0, wall_delaunay = 0;
   FeatureTimings st{};
   long frames = 0, peak_sum = 0, peak_max = 0;
-  long sites_culled = 0, sites_full = 0, valid = 0;
+  long body_sites = 0, object_sites = 0, shell_sites = 0, sites_full = 0, valid = 0;
   std::vector<FrameFeature> feats;
-  for (auto& s : d.sets)
+  std::vector<size_t> clip_of;
+  for (size_t si = 0; si < d.sets.size(); ++si) {
+    Set& s = d.sets[si];
     for (const RigFrame& f : s.frames) {
       const FrameIbs a = s.culled->analyse(f);  // the culled sites, for the Delaunay baseline
       const FrameIbs b = s.full->analyse(f);
-      sites_culled += static_cast<long>(a.sites.points.size());
+      body_sites += a.sites.body;
+      object_sites += a.sites.object;
+      shell_sites += a.sites.shell();
       sites_full += static_cast<long>(b.sites.points.size());
       if (a.feature.valid) {
         ++valid;
         feats.push_back(a.feature);
+        clip_of.push_back(si);
       }
       for (int r = 0; r < reps; ++r) {
-        auto t0 = std::chrono::steady_clock::now();
+        double c0 = cpu_now(), w0 = wall_now();
         if (!a.sites.points.empty()) benchmark::DoNotOptimize(delaunay_only(a.sites.points));
-        t_delaunay += seconds(t0);
+        cpu_delaunay += cpu_now() - c0;
+        wall_delaunay += wall_now() - w0;
         const long base = g_heap.load();
         g_peak.store(base);
         FeatureTimings t;
-        t0 = std::chrono::steady_clock::now();
+        c0 = cpu_now();
+        w0 = wall_now();
         benchmark::DoNotOptimize(s.culled->compute(f, &t));
-        t_culled += seconds(t0);
+        cpu_culled += cpu_now() - c0;
+        wall_culled += wall_now() - w0;
         const long peak = g_peak.load() - base;
         peak_sum += peak;
         peak_max = std::max(peak_max, peak);
@@ -272,44 +329,54 @@ void summary() {
         st.ridge_walk += t.ridge_walk;
         st.weights += t.weights;
         st.pfh += t.pfh;
-        t0 = std::chrono::steady_clock::now();
+        c0 = cpu_now();
         benchmark::DoNotOptimize(s.full->compute(f));
-        t_full += seconds(t0);
+        cpu_full += cpu_now() - c0;
         ++frames;
       }
     }
-  const double per = 1e3 / frames;
+  }
+  const double per = 1e3 / frames, nf = static_cast<double>(d.frames());
   std::printf("\n== bench_feature summary: %s, %zu frames x %d repetitions, %ld valid ==\n",
               d.source.c_str(), d.frames(), reps, valid);
-  std::printf("sites per frame: culled %.0f, full %.0f\n", double(sites_culled) / d.frames(),
-              double(sites_full) / d.frames());
-  std::printf("stage ms per frame: transform %.3f  cull %.3f  qhull %.3f  ridge walk %.3f  "
-              "weights %.3f  pfh %.3f  (whole frame %.3f)\n",
+  std::printf("sites per frame: culled %.0f (body %.0f, object %.0f, shell %.0f), full %.0f\n",
+              (body_sites + object_sites + shell_sites) / nf, body_sites / nf, object_sites / nf,
+              shell_sites / nf, sites_full / nf);
+  std::printf("stage ms per frame (wall): transform %.3f  cull %.3f  qhull %.3f  ridge walk %.3f  "
+              "weights %.3f  pfh %.3f  (whole frame %.3f wall, %.3f CPU)\n",
               st.transform * per, st.cull * per, st.qhull * per, st.ridge_walk * per,
-              st.weights * per, st.pfh * per, t_culled * per);
-  std::printf("(a) whole frame / qhull Delaunay alone on the same sites = %.2f (goal <= 1.3)\n",
-              t_culled / t_delaunay);
-  std::printf("(b) full input / culled input = %.2fx (goal >= 3x)\n", t_full / t_culled);
-  std::printf("frames per second per core = %.1f (goal >= 30)\n", frames / t_culled);
+              st.weights * per, st.pfh * per, wall_culled * per, cpu_culled * per);
+  std::printf("(a) whole frame / qhull Delaunay alone on the same sites = %.2f CPU, %.2f wall "
+              "(goal <= 1.3)\n",
+              cpu_culled / cpu_delaunay, wall_culled / wall_delaunay);
+  std::printf("(b) full input / culled input = %.2fx CPU (goal >= 3x)\n", cpu_full / cpu_culled);
+  std::printf("frames per second per core = %.1f CPU, %.1f wall (goal >= 30)\n", frames / cpu_culled,
+              frames / wall_culled);
 #if BISECTOR_COUNT_HEAP
   std::printf("peak heap per frame: mean %.2f MB, max %.2f MB\n", peak_sum / 1e6 / frames,
               peak_max / 1e6);
 #else
   std::printf("peak heap per frame: not measured (sanitizer build)\n");
 #endif
-  double dm_max = 0, dp_max = 0, dm_min = 1e9, dp_min = 1e9;
+  std::vector<double> dm_all, dp_all, dm_clip, dp_clip;
   for (size_t i = 0; i < feats.size(); ++i)
     for (size_t j = i + 1; j < feats.size(); ++j) {
       const double dm = d_multi(feats[i], feats[j], FeatureConfig{});
       const double dp = d_pfh(feats[i], feats[j]);
-      dm_max = std::max(dm_max, dm);
-      dp_max = std::max(dp_max, dp);
-      dm_min = std::min(dm_min, dm);
-      dp_min = std::min(dp_min, dp);
+      dm_all.push_back(dm);
+      dp_all.push_back(dp);
+      if (clip_of[i] == clip_of[j]) {
+        dm_clip.push_back(dm);
+        dp_clip.push_back(dp);
+      }
     }
-  std::printf("observed over %zu frame pairs: d_multi %.4f..%.4f (paper 0..0.646), "
-              "d_PFH %.5f..%.5f (paper 0..0.0159)\n",
-              feats.size() * (feats.size() - 1) / 2, dm_min, dm_max, dp_min, dp_max);
+  const Spread ma = spread(dm_all), pa = spread(dp_all), mc = spread(dm_clip), pc = spread(dp_clip);
+  std::printf("d_multi min/median/max: all %zu pairs %.4f / %.4f / %.4f, within clips %.4f / %.4f / "
+              "%.4f (paper 0..0.646)\n",
+              dm_all.size(), ma.min, ma.median, ma.max, mc.min, mc.median, mc.max);
+  std::printf("d_PFH   min/median/max: all %zu pairs %.5f / %.5f / %.5f, within clips %.5f / %.5f / "
+              "%.5f (paper 0..0.0159)\n",
+              dp_all.size(), pa.min, pa.median, pa.max, pc.min, pc.median, pc.max);
 }
 
 }  // namespace

@@ -133,7 +133,12 @@ BodyModel::BodyModel(const RigConfig& rig, const SamplingConfig& sampling, doubl
             Eigen::Vector3d(spec.radius * std::sin(phi), y, spec.radius * std::cos(phi)) +
             jit[j * g.per_ring + i];
         local_.push_back(p);
-        labels_.push_back(labels_for(bone, p.z() >= 0.0, proximal));
+        // Front means cos(phi) >= 0 on the grid, decided in integers (phi = pi k / per_ring):
+        // the jittered z of a sample at phi = +-90 degrees has a random sign, which would give
+        // a sample and its mirror image (whose jitter differs) different halves.
+        const int k = 2 * i + (j % 2);
+        const bool front = 2 * k <= g.per_ring || 2 * k >= 3 * g.per_ring;
+        labels_.push_back(labels_for(bone, front, proximal));
         mirror_.push_back(static_cast<uint32_t>(j * g.per_ring + mirror_index(j, i)));
       }
     }
@@ -143,6 +148,107 @@ BodyModel::BodyModel(const RigConfig& rig, const SamplingConfig& sampling, doubl
         mirror_[k] = static_cast<uint32_t>(k - begin_[b]) | 0x80000000u;
   }
   begin_[kBoneCount] = local_.size();
+  // Free cones (object_model.h), against the samples of the sample's own bone. Turning a bone
+  // about its axis by 2 pi / per_ring maps its grid onto itself, so one sample per ring
+  // (i = 0) is computed, in a frame where it sits at phi = 0, and the others are turned
+  // copies. The grid is taken without jitter; the slack covers the jitter of both ends.
+  // Solid cones also block balls entering the solid cylinder (see body_model.h), for the
+  // rings at least radius + margin from both ends; the others keep their hollow cones.
+  cones_.resize(local_.size() * kFreeConeLevels);
+  solid_cones_.resize(local_.size() * kFreeConeLevels);
+  const double slack = 2.0 * std::sqrt(3.0) * jitter + 1e-9;
+  for (int b = 0; b < kBoneCount; ++b) {
+    const BoneSpec& spec = rig.bones[b];
+    const Grid g = grids[b];
+    // Covering radius of the lateral surface by the staggered grid (arc spacing a around,
+    // ring spacing c along): the circumradius of its triangles, or, in the end strips, the
+    // distance from an end's midpoint between two samples.
+    const double a = 2 * M_PI * spec.radius / g.per_ring, c = spec.length / g.rings;
+    margin_[b] = std::max((a * a + 4 * c * c) / (8 * c), std::hypot(0.5 * a, 0.5 * c)) +
+                 std::sqrt(3.0) * jitter + 1e-9;
+    const double R = spec.radius, L = spec.length, m = margin_[b];
+    // Whether a ball meets the inside of the solid cylinder between heights y0 and y1.
+    auto enters = [R](const Eigen::Vector3d& p, double r, double y0, double y1) {
+      if (!(y1 > y0)) return false;
+      const double rho = std::hypot(p.x(), p.z());
+      const double dy = p.y() < y0 ? y0 - p.y() : p.y() > y1 ? p.y() - y1 : 0.0;
+      return std::hypot(std::max(0.0, rho - R), dy) < r;
+    };
+    const double sin_cap = std::sin(free_cone_cap());
+    auto ring_y = [&](int j) { return (j + 0.5) * spec.length / g.rings; };
+    auto ring_phi = [&](int j, int i) {
+      return 2 * M_PI * (i + ((j % 2 == 0) ? 0.0 : 0.5)) / g.per_ring;
+    };
+    for (int parity = 0; parity < 2 && parity < g.rings; ++parity) {
+      const double turn = ring_phi(parity, 0);
+      std::vector<Eigen::Vector3d> grid, reps;
+      for (int j = 0; j < g.rings; ++j)
+        for (int i = 0; i < g.per_ring; ++i) {
+          const double phi = ring_phi(j, i) - turn;
+          grid.emplace_back(spec.radius * std::sin(phi), ring_y(j), spec.radius * std::cos(phi));
+        }
+      for (int j = parity; j < g.rings; j += 2) reps.emplace_back(0.0, ring_y(j), spec.radius);
+      const std::vector<FreeCone> rc = free_cones(reps, grid, slack);
+      // Solid cones (body_model.h). A ball whose centre stays between the ends and that enters
+      // the solid is no ridge's; nor is one that reaches the middle part of the solid (more than
+      // R from either end), whatever its centre. A sample at least R + m from an end is never
+      // touched by a ball centred beyond that end; below that, only directions that move the
+      // centre away from the end (by more than the cap) keep it between the ends.
+      std::vector<FreeCone> sc;
+      for (int j = parity, r = 0; j < g.rings; j += 2, ++r) {
+        const double y = ring_y(j);
+        const bool near0 = y < R + m, near1 = y > L - R - m;
+        auto rule = [&](const Eigen::Vector3d& c, double rad, const Eigen::Vector3d& dir) {
+          if (enters(c, rad, R, L - R)) return true;
+          const bool stays = (!near0 || dir.y() >= sin_cap) && (!near1 || dir.y() <= -sin_cap);
+          return stays && enters(c, rad, 0.0, L);
+        };
+        const std::vector<FreeCone> one = free_cones({reps[r]}, grid, slack, rule, m);
+        sc.insert(sc.end(), one.begin(), one.end());
+      }
+      for (int j = parity, r = 0; j < g.rings; j += 2, ++r)
+        for (int i = 0; i < g.per_ring; ++i) {
+          const double phi = ring_phi(j, i), cs = std::cos(phi), sn = std::sin(phi);
+          auto turned = [&](FreeCone cone) {
+            const Eigen::Vector3f ax = cone.axis;
+            cone.axis = Eigen::Vector3f(static_cast<float>(ax.x() * cs + ax.z() * sn), ax.y(),
+                                        static_cast<float>(-ax.x() * sn + ax.z() * cs))
+                            .normalized();
+            return cone;
+          };
+          for (int l = 0; l < kFreeConeLevels; ++l) {
+            const size_t at = (begin_[b] + j * g.per_ring + i) * kFreeConeLevels + l;
+            cones_[at] = turned(rc[r * kFreeConeLevels + l]);
+            solid_cones_[at] = turned(sc[r * kFreeConeLevels + l]);
+          }
+        }
+    }
+    // Patches: balls over blocks of 3 rings by 4 samples round (bone coordinates).
+    patch_begin_[b] = patches_.size();
+    for (int j0 = 0; j0 < g.rings; j0 += 3)
+      for (int i0 = 0; i0 < g.per_ring; i0 += 4) {
+        Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+        std::vector<size_t> in;
+        for (int j = j0; j < std::min(j0 + 3, g.rings); ++j)
+          for (int i = i0; i < std::min(i0 + 4, g.per_ring); ++i) {
+            const size_t k = begin_[b] + j * g.per_ring + i;
+            in.push_back(k);
+            lo = lo.cwiseMin(local_[k]);
+            hi = hi.cwiseMax(local_[k]);
+          }
+        const Eigen::Vector3d centre = 0.5 * (lo + hi);
+        double r = 0.0;
+        for (size_t k : in) r = std::max(r, (local_[k] - centre).norm());
+        patches_.push_back({centre, r * (1 + 1e-12) + 1e-12});
+      }
+    {
+      const Eigen::Vector3d centre(0.0, 0.5 * spec.length, 0.0);
+      double r = 0.0;
+      for (size_t k = begin_[b]; k < begin_[b + 1]; ++k) r = std::max(r, (local_[k] - centre).norm());
+      bone_ball_[b] = {centre, r * (1 + 1e-12) + 1e-12};
+    }
+  }
+  patch_begin_[kBoneCount] = patches_.size();
   for (int b = 0; b < kBoneCount; ++b) {
     const size_t mb_begin = begin_[static_cast<int>(mirror_bone(static_cast<Bone>(b)))];
     for (size_t k = begin_[b]; k < begin_[b + 1]; ++k)

@@ -1,21 +1,31 @@
 // The feature engine: a RigFrame -> world samples -> culled sites + shell -> IBS (qhull) ->
 // ridge weights (eq. 1-3) -> V^r for the five levels -> PFH of the IBS.
 //
-// Culling bound (docs/features.md): a Voronoi ridge between sites s and t lies on their
-// bisector plane, so every point of it is at least |s - t| / 2 >= nn(s) / 2 from its sites,
-// nn(s) being the distance from s to the nearest site of the other kind. Removing s only
-// changes the diagram inside s's old cell, where the same bound holds. So a site with
-// nn(s) >= 2 D (1 - cull_weight^(1/n)) can only take part in ridges whose w_distance is at
-// most cull_weight: it is left out. Body sites use the exact nn (k-d tree over the object
-// samples); object sites a lower bound (distance to the bone axes minus the radii).
+// Culling (docs/features.md, "Culling"): a sample is left out of qhull's input when none of
+// its ridges can weigh anything:
+//  - distance: a Voronoi ridge between sites s and t lies on their bisector plane, so each of
+//    its points is at least |s - t| / 2 >= nn(s) / 2 from its sites (nn(s): the distance to
+//    the nearest sample of the other kind; exact for body samples, a k-d tree over the object
+//    samples; a lower bound for object samples, the distance to the bone axes minus the
+//    radii). Sites whose best possible w_distance is below cull_weight times the frame's best
+//    possible, (1 - d_min / 2D)^n, are left out;
+//  - direction: a ridge's centre c has an empty ball around it touching both sites, so
+//    (c - s) / |c - s| lies in s's free cone (object_model.h, body_model.h), and a ridge with
+//    w_angle > 0 has its partner within the angle limit of that direction: sites whose
+//    widened cone sees none of the other side's sample balls are left out.
+// The left-out samples go to compute_ibs, which cuts every kept ridge back to the full
+// diagram's; the shell is always the full scene's. So culling drops only ridges of left-out
+// samples, which weigh nothing or next to nothing.
 #include <bisector/pipeline/feature.h>
 
 #include <bisector/pipeline/pfh.h>
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 
 namespace bisector::pipeline {
 namespace {
@@ -145,15 +155,13 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
   tm.transform = since(t);
   if (!(out.D > 0.0) || !std::isfinite(out.D)) return invalid("the scene has no extent");
 
-  // Cull.
+  // Cull (see the top of the file).
   const FeatureConfig& fc = cfg.feature;
   const double n_exp = fc.distance_exponent;
-  double keep_below = std::numeric_limits<double>::infinity();
-  if (cfg.ibs.cull && cfg.ibs.cull_weight > 0.0)
-    keep_below = 2.0 * out.D * (1.0 - std::pow(std::min(cfg.ibs.cull_weight, 1.0), 1.0 / n_exp));
-  std::vector<int> body_keep, object_keep;
-  body_keep.reserve(out.body_world.size());
-  object_keep.reserve(out.object_world.size());
+  const bool culling = cfg.ibs.cull && cfg.ibs.cull_weight > 0.0;
+  // A ridge whose angle theta reaches the limit weighs nothing (eq. 2); no ridge has theta
+  // >= 90 degrees (cos theta = |s - t| / 2d > 0).
+  const double cull_limit = std::min(fc.angle_limit_deg, 90.0) * M_PI / 180.0;
   const Eigen::Vector3d oc = ro * object->centre() + to;
   const double orad = object->radius();
   struct Axis {
@@ -161,29 +169,102 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
     double length, radius;
   };
   std::array<Axis, kBoneCount> axes;
+  std::array<Eigen::Matrix3d, kBoneCount> rot;
+  std::array<double, kBoneCount> bone_gap;  // lower bound on its samples' distance to the object
   const double slack = std::sqrt(3.0) * cfg.ibs.jitter;  // samples sit up to this off the cylinder
   for (int b = 0; b < kBoneCount; ++b) {
-    const Bone bone = static_cast<Bone>(b);
     const BoneSpec& spec = rig.bones[b];
-    axes[b] = {frame.bones[b].position,
-               frame.bones[b].orientation.normalized() * Eigen::Vector3d::UnitY(), spec.length,
-               spec.radius + slack};
+    rot[b] = frame.bones[b].orientation.normalized().toRotationMatrix();
+    axes[b] = {frame.bones[b].position, rot[b].col(1), spec.length, spec.radius + slack};
+    const Eigen::Vector3d bc = axes[b].a + 0.5 * spec.length * axes[b].dir;
+    bone_gap[b] = (bc - oc).norm() - std::hypot(0.5 * spec.length, spec.radius) - slack - orad;
+  }
+  // Each body sample's distance to the nearest object sample (k-d tree, object coordinates),
+  // as needed; first for the bones that may hold the closest pair, whose distance d_min
+  // bounds every ridge: d >= d_min / 2.
+  std::vector<double> nn(out.body_world.size(), -1.0);
+  auto nearest = [&](size_t k) {
+    if (nn[k] < 0.0) nn[k] = object->nearest(ro.transpose() * (out.body_world[k] - to)).second;
+    return nn[k];
+  };
+  std::array<int, kBoneCount> by_gap;
+  std::iota(by_gap.begin(), by_gap.end(), 0);
+  std::sort(by_gap.begin(), by_gap.end(), [&](int x, int y) { return bone_gap[x] < bone_gap[y]; });
+  double d_min = std::numeric_limits<double>::infinity();
+  for (int b : by_gap) {
+    if (bone_gap[b] >= d_min) break;
+    const Bone bone = static_cast<Bone>(b);
+    for (size_t k = body.bone_begin(bone); k < body.bone_end(bone); ++k) d_min = std::min(d_min, nearest(k));
+  }
+  if (!(0.5 * d_min < out.D)) {
+    tm.cull = since(t);
+    return invalid("empty IBS: the object is too far from the body for any ridge to weigh");
+  }
+  // Sites whose every ridge has w_distance below cull_weight times the frame's best possible,
+  // (1 - d_min / 2D)^n, are left out: those with nn >= keep_below.
+  double keep_below = std::numeric_limits<double>::infinity();
+  if (culling)
+    keep_below = 2.0 * out.D - std::pow(std::min(cfg.ibs.cull_weight, 1.0), 1.0 / n_exp) *
+                                   (2.0 * out.D - d_min);
+  std::vector<int> body_keep, object_keep;
+  body_keep.reserve(out.body_world.size());
+  object_keep.reserve(out.object_world.size());
+  for (int b = 0; b < kBoneCount; ++b) {
+    const Bone bone = static_cast<Bone>(b);
     const size_t k0 = body.bone_begin(bone), k1 = body.bone_end(bone);
-    if (!std::isfinite(keep_below)) {
+    if (!culling) {
       for (size_t k = k0; k < k1; ++k) body_keep.push_back(static_cast<int>(k));
       continue;
     }
-    // Whole bone at once when its bounding sphere is far from the object's.
-    const Eigen::Vector3d bc = axes[b].a + 0.5 * spec.length * axes[b].dir;
-    const double brad = std::hypot(0.5 * spec.length, spec.radius) + slack;
-    if ((bc - oc).norm() - brad - orad >= keep_below) continue;
+    if (bone_gap[b] >= keep_below) continue;  // the whole bone is too far
+    const Eigen::Matrix3d to_object = ro.transpose() * rot[b];  // bone -> object coordinates
+    // Solid cones hold when no object sample is in the bone's solid zone (body_model.h).
+    bool solid = true;
+    {
+      const double m = body.solid_margin(bone) + 1e-6, R = rig.bones[b].radius + m;
+      const double y0 = -R, y1 = axes[b].length + R;
+      const Eigen::Vector3d zc = axes[b].a + 0.5 * (y0 + y1) * axes[b].dir;
+      if ((zc - oc).norm() < std::hypot(0.5 * (y1 - y0), R) + orad)
+        for (const Eigen::Vector3d& p : out.object_world) {
+          const Eigen::Vector3d v = p - axes[b].a;
+          const double y = v.dot(axes[b].dir);
+          if (y > y0 && y < y1 && (v - y * axes[b].dir).squaredNorm() < R * R) {
+            solid = false;
+            break;
+          }
+        }
+    }
     for (size_t k = k0; k < k1; ++k) {
-      const Eigen::Vector3d q = ro.transpose() * (out.body_world[k] - to);
-      if (object->nearest(q).second < keep_below) body_keep.push_back(static_cast<int>(k));
+      const double d = nearest(k);
+      if (!(d < keep_below)) continue;
+      const int level = free_cone_level(0.5 * d);
+      if (level >= 0) {
+        const FreeCone& fcone = body.free_cone(k, level, solid);
+        if (fcone.half_angle < 0.0f) continue;
+        const double half = fcone.half_angle + cull_limit;
+        if (half < M_PI) {
+          const Eigen::Vector3d q = ro.transpose() * (out.body_world[k] - to);
+          const Cone cone(q, to_object * fcone.axis.cast<double>(), half);
+          auto near_and_seen = [&](const ObjectModel::Ball& ball) {
+            return (ball.centre - q).norm() - ball.radius < keep_below &&
+                   cone.meets(ball.centre, ball.radius);
+          };
+          bool meets = false;
+          if (cone.meets(object->centre(), orad))
+            for (const ObjectModel::Ball& coarse : object->sample_balls()) {
+              if (!near_and_seen(coarse)) continue;
+              for (int fb = coarse.first; fb < coarse.first + coarse.count && !meets; ++fb)
+                meets = near_and_seen(object->fine_balls()[fb]);
+              if (meets) break;
+            }
+          if (!meets) continue;
+        }
+      }
+      body_keep.push_back(static_cast<int>(k));
     }
   }
   for (size_t i = 0; i < out.object_world.size(); ++i) {
-    if (!std::isfinite(keep_below)) {
+    if (!culling) {
       object_keep.push_back(static_cast<int>(i));
       continue;
     }
@@ -193,7 +274,29 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
       const double s = std::clamp((p - ax.a).dot(ax.dir), 0.0, ax.length);
       lb = std::min(lb, (p - (ax.a + s * ax.dir)).norm() - ax.radius);
     }
-    if (lb < keep_below) object_keep.push_back(static_cast<int>(i));
+    if (!(lb < keep_below)) continue;
+    const int level = free_cone_level(0.5 * lb);
+    if (level >= 0) {
+      const FreeCone& fcone = object->free_cone(i, level);
+      if (fcone.half_angle < 0.0f) continue;
+      const double half = fcone.half_angle + cull_limit;
+      if (half < M_PI) {
+        const Cone cone(p, ro * fcone.axis.cast<double>(), half);
+        auto near_and_seen = [&](const Eigen::Vector3d& c, double r) {
+          return (c - p).norm() - r < keep_below && cone.meets(c, r);
+        };
+        bool meets = false;
+        for (int b = 0; b < kBoneCount && !meets; ++b) {
+          const Bone bone = static_cast<Bone>(b);
+          const BodyModel::Ball& bb = body.bone_ball(bone);
+          if (!near_and_seen(rot[b] * bb.centre + axes[b].a, bb.radius)) continue;
+          for (const BodyModel::Ball* pb = body.patches_begin(bone); pb != body.patches_end(bone) && !meets; ++pb)
+            meets = near_and_seen(rot[b] * pb->centre + axes[b].a, pb->radius);
+        }
+        if (!meets) continue;
+      }
+    }
+    object_keep.push_back(static_cast<int>(i));
   }
   IbsSummary& sum = f.ibs;
   sum.body_sites = static_cast<int>(body_keep.size());
@@ -203,10 +306,13 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
     tm.cull = since(t);
     return invalid("empty IBS: the object is too far from the body for any ridge to weigh");
   }
+  // The shell is that of the full scene whatever is culled: ridges touching it are dropped,
+  // and a different shell would drop different ones.
   const int shell_n = std::max(
       cfg.ibs.shell_sites_min,
-      static_cast<int>(std::lround(cfg.ibs.shell_sites_fraction *
-                                   static_cast<double>(body_keep.size() + object_keep.size()))));
+      static_cast<int>(std::lround(
+          cfg.ibs.shell_sites_fraction *
+          static_cast<double>(out.body_world.size() + out.object_world.size()))));
   auto shell = fibonacci_shell(0.5 * (lo + hi), cfg.ibs.shell_radius_factor * diag, shell_n);
   sum.shell_sites = static_cast<int>(shell.size());
   IbsSites& sites = out.sites;
@@ -227,6 +333,28 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
   }
   sites.body = static_cast<int>(body_keep.size());
   sites.object = static_cast<int>(object_keep.size());
+  // The culled samples, for compute_ibs to cut the kept ridges back to the full diagram's.
+  sites.left_out.clear();
+  if (culling) {
+    sites.left_out.reserve(out.body_world.size() + out.object_world.size() - body_keep.size() -
+                           object_keep.size());
+    size_t next = 0;
+    for (size_t k = 0; k < out.body_world.size(); ++k) {
+      if (next < body_keep.size() && body_keep[next] == static_cast<int>(k)) {
+        ++next;
+        continue;
+      }
+      sites.left_out.push_back(out.body_world[k]);
+    }
+    next = 0;
+    for (size_t k = 0; k < out.object_world.size(); ++k) {
+      if (next < object_keep.size() && object_keep[next] == static_cast<int>(k)) {
+        ++next;
+        continue;
+      }
+      sites.left_out.push_back(out.object_world[k]);
+    }
+  }
   tm.cull = since(t);
 
   // The IBS.
@@ -276,7 +404,12 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
   tm.weights = since(t);
 
   // PFH of the IBS.
-  const OrientedPoints pts = sample_ibs(g, out.weights, fc.pfh_samples, cfg.sampling.seed);
+  // Ridges named by their body and object samples, which culling does not renumber.
+  std::vector<uint64_t> keys(g.ridges.size());
+  for (size_t k = 0; k < g.ridges.size(); ++k)
+    keys[k] = (static_cast<uint64_t>(out.site_sample[g.ridges[k].body_site]) << 32) |
+              static_cast<uint32_t>(out.site_sample[g.ridges[k].object_site]);
+  const OrientedPoints pts = sample_ibs(g, out.weights, fc.pfh_samples, cfg.sampling.seed, &keys);
   f.pfh = pfh_histogram(pts);
   tm.pfh = since(t);
   f.valid = true;

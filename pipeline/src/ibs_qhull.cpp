@@ -2,17 +2,24 @@
 // triangulation per call ("d Qbb Qt Qz"), then a walk around every body-object Delaunay
 // edge: the circumcentres of the tetrahedra around an edge, in order, are the vertices of
 // its dual Voronoi ridge. Circumcentres are computed lazily, only for tetrahedra around kept
-// edges (IBS-NOTES: cheaper than qh_setvoronoi_all), from our own double coordinates.
+// edges (IBS-NOTES: cheaper than qh_setvoronoi_all), from our own double coordinates. Ridges
+// are then cut back by the sites left out of the diagram (IbsSites::left_out) and start at a
+// fixed vertex, so a ridge is the same polygon whatever else is or is not in the diagram.
 #include <bisector/pipeline/ibs.h>
+
+#include "point_tree.h"
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <string>
+
 
 extern "C" {
 #include <libqhull_r/qhull_ra.h>
@@ -23,7 +30,12 @@ namespace {
 
 // Qbb: scale the paraboloid coordinate (less round-off). Qt: triangulate merged
 // (cospherical) regions so every facet is a tetrahedron. Qz: a point at infinity, as qhull
-// recommends for cospherical input (cylinder rings, the shell sphere).
+// recommends for cospherical input (cylinder rings, the shell sphere). Measured on the
+// benchmark's sites: with an exactly spherical shell qhull spent a third of its time merging
+// facets over it (fibonacci_shell now moves the sites off the sphere by 1e-9 of its radius);
+// with that, dropping Qt or Qz, adding Q0, Q3, Q4, Q5, Q8, Q11, Q12 or C-0, or joggling (QJ)
+// changes the time by less than the noise, and neither does reordering the input (Morton
+// order, shuffled). Q0 (no merging) used to stop with precision errors on most frames.
 constexpr const char* kFlags = "qhull d Qbb Qt Qz";
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -33,13 +45,13 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // One qhull run with its error text captured; frees everything on destruction.
 class QhullRun {
  public:
-  explicit QhullRun(const std::vector<Eigen::Vector3d>& pts) : coords_(3 * pts.size()) {
+  QhullRun(const std::vector<Eigen::Vector3d>& pts, const char* options) : coords_(3 * pts.size()) {
     for (size_t i = 0; i < pts.size(); ++i)
       for (int d = 0; d < 3; ++d) coords_[3 * i + d] = pts[i][d];
     err_ = open_memstream(&err_buf_, &err_len_);
     qh_zero(qh_, err_);
     char flags[64];
-    std::snprintf(flags, sizeof flags, "%s", kFlags);
+    std::snprintf(flags, sizeof flags, "%s", options);
     exitcode_ = qh_new_qhull(qh_, 3, static_cast<int>(pts.size()), coords_.data(), False, flags,
                              nullptr, err_);
     if (exitcode_ == 0 && qh_->TRIangulate && !qh_->hasTriangulation) {
@@ -87,6 +99,34 @@ class QhullRun {
   int exitcode_ = 0;
 };
 
+std::unique_ptr<QhullRun> delaunay(const std::vector<Eigen::Vector3d>& pts) {
+  return std::make_unique<QhullRun>(pts, kFlags);
+}
+
+// A k-d tree over the left-out sites (nanoflann): the ones strictly inside a ball.
+class LeftOutTree {
+ public:
+  explicit LeftOutTree(const std::vector<Eigen::Vector3d>& pts) : cloud_{&pts} {
+    if (!pts.empty()) {
+      tree_ = std::make_unique<Tree>(3, cloud_, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+      tree_->buildIndex();
+    }
+  }
+  /// Appends the indices of the sites with |site - c|^2 < r2.
+  void inside(const Eigen::Vector3d& c, double r2, std::vector<int>& out) const {
+    if (!tree_) return;
+    std::vector<std::pair<unsigned, double>> found;
+    tree_->radiusSearch(c.data(), r2, found, nanoflann::SearchParams(32, 0.0f, false));
+    for (const auto& f : found)
+      if (f.second < r2) out.push_back(static_cast<int>(f.first));
+  }
+
+ private:
+  using Tree = PointTree;
+  PointCloud cloud_;
+  std::unique_ptr<Tree> tree_;
+};
+
 Status check_sites(const std::vector<Eigen::Vector3d>& pts) {
   for (size_t i = 0; i < pts.size(); ++i)
     if (!pts[i].allFinite())
@@ -98,23 +138,24 @@ Status check_sites(const std::vector<Eigen::Vector3d>& pts) {
 
 Result<int> delaunay_only(const std::vector<Eigen::Vector3d>& points) {
   if (auto s = check_sites(points); !s) return s.error();
-  QhullRun run(points);
-  if (!run.ok()) return run.error();
-  return static_cast<int>(run.qh()->num_facets);
+  auto run = delaunay(points);
+  if (!run->ok()) return run->error();
+  return static_cast<int>(run->qh()->num_facets);
 }
 
 Result<Ibs> compute_ibs(const IbsSites& sites) {
   if (auto s = check_sites(sites.points); !s) return s.error();
+  if (auto s = check_sites(sites.left_out); !s) return Error{"left-out " + s.error().message, "ibs", {}, {}};
   Ibs ibs;
   if (sites.body <= 0 || sites.object <= 0) return ibs;  // nothing to bisect
   const int n = static_cast<int>(sites.points.size());
   const int body_end = sites.body, object_end = sites.body + sites.object;
   const auto t0 = std::chrono::steady_clock::now();
-  QhullRun run(sites.points);
+  auto run = delaunay(sites.points);
   ibs.qhull_seconds = seconds_since(t0);
-  if (!run.ok()) return run.error();
+  if (!run->ok()) return run->error();
   const auto t1 = std::chrono::steady_clock::now();
-  qhT* qh = run.qh();
+  qhT* qh = run->qh();
 
   // Site kinds: 0 body, 1 object, 2 shell, 3 the point at infinity (id n, from Qz).
   auto kind = [&](int id) { return id < body_end ? 0 : id < object_end ? 1 : id < n ? 2 : 3; };
@@ -151,7 +192,10 @@ Result<Ibs> compute_ibs(const IbsSites& sites) {
               edges.end());
 
   // Lazily computed circumcentres, by facet id: -1 not yet, -2 degenerate (flat tetrahedron).
+  // Per vertex: whether its tetrahedron has a shell site, and its squared circumradius.
   std::vector<int> centre_of(qh->facet_id + 1, -1);
+  std::vector<char> vertex_shell;
+  std::vector<double> vertex_r2;
   auto centre = [&](facetT* f, const int* ids) {
     int& slot = centre_of[f->id];
     if (slot != -1) return slot;
@@ -166,10 +210,35 @@ Result<Ibs> compute_ibs(const IbsSites& sites) {
     if (!c.allFinite()) return slot = -2;
     slot = static_cast<int>(ibs.vertices.size());
     ibs.vertices.push_back(c);
+    bool shell = false;
+    for (int k = 0; k < 4; ++k) shell = shell || kind(ids[k]) == 2;
+    vertex_shell.push_back(shell);
+    vertex_r2.push_back((c - a).squaredNorm());
     return slot;
   };
 
-  std::vector<int> ring;
+  // Left-out sites: a k-d tree, and per vertex the left-out sites inside its circumsphere
+  // (those that would have cut it away), looked up once.
+  const LeftOutTree left_out(sites.left_out);
+  std::vector<int> near_first, near_count, near_ids;
+  auto near_vertex = [&](int v) {
+    if (static_cast<int>(near_first.size()) <= v) {
+      near_first.resize(ibs.vertices.size() + 1, -1);
+      near_count.resize(ibs.vertices.size() + 1, 0);
+    }
+    if (near_first[v] < 0) {
+      near_first[v] = static_cast<int>(near_ids.size());
+      left_out.inside(ibs.vertices[v], vertex_r2[v] * (1.0 + 1e-9), near_ids);
+      near_count[v] = static_cast<int>(near_ids.size()) - near_first[v];
+    }
+  };
+
+  // A fixed generic direction: every ridge polygon starts at its vertex lowest along it.
+  const Eigen::Vector3d start_dir = Eigen::Vector3d(1.0, 1.6180339887, 2.6180339887).normalized();
+
+  std::vector<int> ring, cut;
+  std::vector<Eigen::Vector3d> poly, next_poly;
+  std::vector<int> tag, next_tag;  // per polygon vertex: its index in ibs.vertices, or -1 (new)
   for (const EdgeRef& e : edges) {
     ring.clear();
     int ids[4];
@@ -178,7 +247,7 @@ Result<Ibs> compute_ibs(const IbsSites& sites) {
     for (int id : ids)
       if (id != e.b && id != e.o) pivot = id;  // enter as if through face (b, o, pivot)
     facetT* cur = e.f;
-    bool open = false;
+    bool open = false, shell = false;
     for (int step = 0; step < 4096; ++step) {
       if (cur->upperdelaunay || ids_of(cur, ids) != 4) {
         open = true;
@@ -186,10 +255,14 @@ Result<Ibs> compute_ibs(const IbsSites& sites) {
       }
       int x = -1, kp = -1;
       for (int k = 0; k < 4; ++k) {
-        if (kind(ids[k]) >= 2) open = true;  // touches the shell or infinity
+        if (kind(ids[k]) == 3) open = true;  // the point at infinity
+        if (kind(ids[k]) == 2) shell = true;
         if (ids[k] == pivot) kp = k;
         else if (ids[k] != e.b && ids[k] != e.o) x = ids[k];
       }
+      // Without left-out sites a ridge that touches the shell is dropped as it is; with them
+      // it is walked on, since cutting it back may leave it clear of the shell.
+      if (shell && sites.left_out.empty()) open = true;
       if (open || kp < 0 || x < 0) {
         open = true;
         break;
@@ -239,24 +312,104 @@ Result<Ibs> compute_ibs(const IbsSites& sites) {
     const double sep = (po - pb).norm();
     if (!(sep > 0.0)) continue;
     r.normal = (po - pb) / sep;
-    const Eigen::Vector3d& p0 = ibs.vertices[ring[0]];
+    if (ring.size() > 1 && ring.front() == ring.back()) ring.pop_back();
+    poly.clear();
+    tag.clear();
+    for (int v : ring) {
+      poly.push_back(ibs.vertices[v]);
+      tag.push_back(v);
+    }
+    // Cut back to where no left-out site is nearer than b and o: the ridge of the full
+    // diagram. (A convex polygon meets the half-space nearer a site s iff one of its vertices
+    // does, so the sites inside the vertices' circumspheres are all that can cut it.)
+    if (!sites.left_out.empty()) {
+      cut.clear();
+      for (int v : ring) {
+        near_vertex(v);
+        for (int k = 0; k < near_count[v]; ++k) cut.push_back(near_ids[near_first[v] + k]);
+      }
+      std::sort(cut.begin(), cut.end());
+      cut.erase(std::unique(cut.begin(), cut.end()), cut.end());
+      for (int q : cut) {
+        // Keep x with |x - b| <= |x - s|: (x - (b + s) / 2) . (s - b) <= 0.
+        const Eigen::Vector3d& ps = sites.left_out[q];
+        const Eigen::Vector3d nrm = ps - pb, mid = 0.5 * (ps + pb);
+        next_poly.clear();
+        next_tag.clear();
+        const size_t m = poly.size();
+        for (size_t k = 0; k < m; ++k) {
+          const Eigen::Vector3d& p0 = poly[k];
+          const Eigen::Vector3d& p1 = poly[(k + 1) % m];
+          const double d0 = (p0 - mid).dot(nrm), d1 = (p1 - mid).dot(nrm);
+          if (d0 <= 0.0) {
+            next_poly.push_back(p0);
+            next_tag.push_back(tag[k]);
+          }
+          if ((d0 < 0.0 && d1 > 0.0) || (d0 > 0.0 && d1 < 0.0)) {
+            next_poly.push_back(p0 + (d0 / (d0 - d1)) * (p1 - p0));
+            next_tag.push_back(-1);
+          }
+        }
+        poly.swap(next_poly);
+        tag.swap(next_tag);
+        if (poly.size() < 3) break;
+      }
+      if (!cut.empty()) ++ibs.clipped;
+      if (poly.size() < 3) {
+        ++ibs.dropped_clipped;
+        continue;
+      }
+      bool touches_shell = false;
+      for (int t : tag) touches_shell = touches_shell || (t >= 0 && vertex_shell[t]);
+      if (touches_shell) {
+        ++ibs.dropped_open;
+        continue;
+      }
+    }
+    // Start at the vertex lowest along start_dir: a start that does not depend on where
+    // qhull's facet list put the walk's first tetrahedron, nor on sites left out elsewhere,
+    // so a ridge gets the same area, centre and fan triangles (hence PFH points) in any
+    // diagram it is a ridge of.
+    size_t first = 0;
+    for (size_t k = 1; k < poly.size(); ++k)
+      if (poly[k].dot(start_dir) < poly[first].dot(start_dir)) first = k;
+    std::rotate(poly.begin(), poly.begin() + first, poly.end());
+    std::rotate(tag.begin(), tag.begin() + first, tag.end());
     double signed_area = 0.0;
     Eigen::Vector3d moment = Eigen::Vector3d::Zero();
-    for (size_t k = 1; k + 1 < ring.size(); ++k) {
-      const Eigen::Vector3d& p1 = ibs.vertices[ring[k]];
-      const Eigen::Vector3d& p2 = ibs.vertices[ring[k + 1]];
-      const double a = 0.5 * (p1 - p0).cross(p2 - p0).dot(r.normal);
-      signed_area += a;
-      moment += a * (p0 + p1 + p2) / 3.0;
-    }
+    auto fan = [&] {
+      signed_area = 0.0;
+      moment.setZero();
+      const Eigen::Vector3d& p0 = poly[0];
+      for (size_t k = 1; k + 1 < poly.size(); ++k) {
+        const Eigen::Vector3d& p1 = poly[k];
+        const Eigen::Vector3d& p2 = poly[k + 1];
+        const double a = 0.5 * (p1 - p0).cross(p2 - p0).dot(r.normal);
+        signed_area += a;
+        moment += a * (p0 + p1 + p2) / 3.0;
+      }
+    };
+    fan();
     if (!(std::abs(signed_area) > 0.0)) continue;  // degenerate polygon: no surface
-    if (signed_area < 0) std::reverse(ring.begin(), ring.end());  // counter-clockwise about n
+    if (signed_area < 0) {  // counter-clockwise about n, from the same start
+      std::reverse(poly.begin() + 1, poly.end());
+      std::reverse(tag.begin() + 1, tag.end());
+      fan();
+    }
     r.area = std::abs(signed_area);
     r.centre = moment / signed_area;
     r.distance = (r.centre - pb).norm();
     r.first = static_cast<int>(ibs.polygon.size());
-    r.count = static_cast<int>(ring.size());
-    ibs.polygon.insert(ibs.polygon.end(), ring.begin(), ring.end());
+    r.count = static_cast<int>(poly.size());
+    for (size_t k = 0; k < poly.size(); ++k) {
+      if (tag[k] < 0) {
+        tag[k] = static_cast<int>(ibs.vertices.size());
+        ibs.vertices.push_back(poly[k]);
+        vertex_shell.push_back(0);
+        vertex_r2.push_back((poly[k] - pb).squaredNorm());
+      }
+      ibs.polygon.push_back(tag[k]);
+    }
     ibs.ridges.push_back(r);
   }
   ibs.walk_seconds = seconds_since(t1);

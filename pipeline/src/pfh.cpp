@@ -9,6 +9,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <immintrin.h>
+
+// 64-byte vectors are only passed between functions inlined into one another.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace bisector::pipeline {
 
@@ -53,8 +60,20 @@ int pfh_bin(float f1, float f2, float f3) {
   return i1 + 5 * i2 + 25 * i3;
 }
 
+namespace {
+
+// The stream for the j-th point of the ridge named `key`.
+SplitMix64 point_stream(uint64_t seed, uint64_t key, uint64_t j) {
+  SplitMix64 mix(seed * 0x94D049BB133111EBull + 7);
+  SplitMix64 r(mix.next() ^ (key * 0x9E3779B97F4A7C15ull) ^ ((j + 1) * 0xD6E8FEB86659FD93ull));
+  r.next();
+  return r;
+}
+
+}  // namespace
+
 OrientedPoints sample_ibs(const Ibs& ibs, const std::vector<double>& weights, int count,
-                          uint64_t seed) {
+                          uint64_t seed, const std::vector<uint64_t>* keys) {
   OrientedPoints out;
   double total = 0.0;
   for (double w : weights) total += w;
@@ -83,15 +102,16 @@ OrientedPoints sample_ibs(const Ibs& ibs, const std::vector<double>& weights, in
       acc += (p1 - p0).cross(p2 - p0).norm();
       tri[t] = acc;
     }
-    while (next < before + w && static_cast<int>(out.points.size()) < count) {
-      // Where in the ridge's weight the sample falls picks the fan triangle; the point in
-      // the triangle is uniform.
-      const double frac = (next - before) / w * acc;
-      const size_t t = std::min<size_t>(std::upper_bound(tri.begin(), tri.end(), frac) - tri.begin(),
+    const uint64_t key = keys ? (*keys)[k] : static_cast<uint64_t>(k);
+    for (uint64_t j = 0; next < before + w && static_cast<int>(out.points.size()) < count; ++j) {
+      // The fan triangle by area, then a uniform point in it, from the point's own stream.
+      SplitMix64 pr = point_stream(seed, key, j);
+      const double u = pr.uniform() * acc;
+      const size_t t = std::min<size_t>(std::upper_bound(tri.begin(), tri.end(), u) - tri.begin(),
                                         tri.size() - 1);
       const Eigen::Vector3d& p1 = ibs.vertices[ibs.polygon[r.first + t + 1]];
       const Eigen::Vector3d& p2 = ibs.vertices[ibs.polygon[r.first + t + 2]];
-      double a = rng.uniform(), b = rng.uniform();
+      double a = pr.uniform(), b = pr.uniform();
       if (a + b > 1.0) {
         a = 1.0 - a;
         b = 1.0 - b;
@@ -105,12 +125,173 @@ OrientedPoints sample_ibs(const Ibs& ibs, const std::vector<double>& weights, in
   return out;
 }
 
-std::array<float, 125> pfh_histogram(const OrientedPoints& pts) {
-  std::array<float, 125> hist{};
+// The all-pairs histogram. PCL's features, for the pair (p1, n1), (p2, n2), dp = p2 - p1
+// (pair_features above), rewritten with c1 = n1.dp, c2 = n2.dp and u the source normal:
+//   f3 = s3 / |dp|                  s3 = swap ? -c2 : c1
+//   f2 = (dp x u).t / |dp x u|      (dp x u).t = dp.(n1 x n2) either way, |dp x u|^2 = |dp|^2 |u|^2 - s3^2
+//   f1 = atan2(w.t, u.t)            w.t = (u x v).t / |v| = (g |u|^2 - s3 (n1.n2)) / |v|, g = swap ? -c1 : c2
+// A bin edge k of f = s / r (r > 0) is crossed where s = k r: with s^2 and r^2 that is decided
+// without square roots or divisions; f1's edges take one square root, |v|.
+// Compiled for AVX-512, AVX2 and SSE2 (chosen at run time) from one source with GCC vector
+// extensions, FMA contraction off so every variant rounds alike.
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=off")
+namespace {
+
+constexpr int kMaxLanes = 16;  // the arrays are padded by this many
+constexpr int kTrash = 125;    // the bin of pairs that are not counted
+
+struct Soa {
+  int n = 0;
+  const float *px, *py, *pz, *nx, *ny, *nz, *nn;
+};
+using Counts = uint64_t[4][128];
+
+// Vectors of N lanes: one register of the instruction set (16 AVX-512, 8 AVX2, 4 SSE2), so
+// that the kernel's two dozen live vectors fit the register file.
+template <int N>
+struct Lanes {
+  static constexpr int n = N;
+  typedef float VF __attribute__((vector_size(N * sizeof(float))));
+  typedef int VI __attribute__((vector_size(N * sizeof(int))));
+  static inline __attribute__((always_inline)) VF load(const float* p) {
+    VF v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  }
+  // The bin of a ratio s / r (r > 0) against the edges -0.6, -0.2, 0.2, 0.6, from s and r^2.
+  static inline __attribute__((always_inline)) VI edge_bin(VF s, VF r2) {
+    const VF q = s * s, a = 0.04f * r2, b = 0.36f * r2;
+    return s >= 0.0f ? 2 - (q >= a) - (q >= b) : -(q <= b) - (q <= a);
+  }
+};
+
+template <class Isa>
+inline __attribute__((always_inline)) void count_rows(const Soa& s, Counts& counts) {
+  using L = Lanes<Isa::lanes>;
+  using VF = typename L::VF;
+  using VI = typename L::VI;
+  constexpr int N = L::n;
+  const float c36 = static_cast<float>(std::cos(M_PI / 5)), s36 = static_cast<float>(std::sin(M_PI / 5));
+  const float c108 = static_cast<float>(std::cos(3 * M_PI / 5)),
+              s108 = static_cast<float>(std::sin(3 * M_PI / 5));
+  alignas(64) int bins[N];
+  for (int i = 0; i + 1 < s.n; ++i) {
+    const float pix = s.px[i], piy = s.py[i], piz = s.pz[i];
+    const float nix = s.nx[i], niy = s.ny[i], niz = s.nz[i], nni = s.nn[i];
+    for (int j0 = i + 1; j0 < s.n; j0 += N) {
+      const VF dx = L::load(s.px + j0) - pix, dy = L::load(s.py + j0) - piy,
+               dz = L::load(s.pz + j0) - piz;
+      const VF mx = L::load(s.nx + j0), my = L::load(s.ny + j0), mz = L::load(s.nz + j0);
+      const VF nnj = L::load(s.nn + j0);
+      const VF d2 = dx * dx + dy * dy + dz * dz;
+      const VF c1 = nix * dx + niy * dy + niz * dz;
+      const VF c2 = mx * dx + my * dy + mz * dz;
+      const VF xx = nix * mx + niy * my + niz * mz;
+      const VF f2s = dx * (niy * mz - niz * my) + dy * (niz * mx - nix * mz) + dz * (nix * my - niy * mx);
+      const VI abs_mask = VI{} + 0x7fffffff;
+      const VI swap = (VF)((VI)c1 & abs_mask) < (VF)((VI)c2 & abs_mask);  // |c1| < |c2|
+      const VF s3 = swap ? -c2 : c1;
+      const VF g = swap ? -c1 : c2;
+      const VF uu = swap ? nnj : VF{} + nni;
+      const VF v2 = d2 * uu - s3 * s3;
+      const VF yy = g * uu - s3 * xx;
+      const VI valid = (d2 > 0.0f) & (v2 > 0.0f);
+      const VI i3 = L::edge_bin(s3, d2);
+      const VI i2 = L::edge_bin(f2s, v2);
+      // f1 = atan2(yy / |v|, xx): its bin edges (+-36, +-108 degrees) tested with cross
+      // products against (yy, xx |v|).
+      const VF xv = xx * Isa::sqrt(v2 > 0.0f ? v2 : 0.0f);
+      const VI i1 = yy >= 0.0f ? 2 - (yy * c36 - xv * s36 >= 0.0f) - (yy * c108 - xv * s108 >= 0.0f)
+                               : -(yy * c36 + xv * s36 >= 0.0f) - (yy * c108 + xv * s108 >= 0.0f);
+      const VI bin = valid ? i1 + 5 * i2 + 25 * i3 : VI{} + kTrash;
+      std::memcpy(bins, &bin, sizeof bins);
+      for (int k = 0; k < N; k += 4) {
+        ++counts[0][bins[k]];
+        ++counts[1][bins[k + 1]];
+        ++counts[2][bins[k + 2]];
+        ++counts[3][bins[k + 3]];
+      }
+    }
+  }
+}
+
+// Lane-wise square roots (correctly rounded, so every variant agrees), per instruction set.
+struct Sse2 {
+  static constexpr int lanes = 4;
+  using VF = Lanes<4>::VF;
+  static inline __attribute__((always_inline)) VF sqrt(VF x) {
+    alignas(16) float f[4];
+    std::memcpy(f, &x, sizeof f);
+    _mm_store_ps(f, _mm_sqrt_ps(_mm_load_ps(f)));
+    std::memcpy(&x, f, sizeof f);
+    return x;
+  }
+};
+struct Avx2 {
+  static constexpr int lanes = 8;
+  using VF = Lanes<8>::VF;
+  static inline __attribute__((target("avx2"))) VF sqrt(VF x) {
+    alignas(32) float f[8];
+    std::memcpy(f, &x, sizeof f);
+    _mm256_store_ps(f, _mm256_sqrt_ps(_mm256_load_ps(f)));
+    std::memcpy(&x, f, sizeof f);
+    return x;
+  }
+};
+struct Avx512 {
+  static constexpr int lanes = 16;
+  using VF = Lanes<16>::VF;
+  static inline __attribute__((target("avx512f,avx512dq"))) VF sqrt(VF x) {
+    alignas(64) float f[16];
+    std::memcpy(f, &x, sizeof f);
+    _mm512_store_ps(f, _mm512_maskz_sqrt_ps(0xffff, _mm512_load_ps(f)));
+    std::memcpy(&x, f, sizeof f);
+    return x;
+  }
+};
+
+void count_generic(const Soa& s, Counts& c) { count_rows<Sse2>(s, c); }
+__attribute__((target("avx2"), flatten)) void count_avx2(const Soa& s, Counts& c) { count_rows<Avx2>(s, c); }
+__attribute__((target("avx512f,avx512dq"), flatten)) void count_avx512(const Soa& s, Counts& c) {
+  count_rows<Avx512>(s, c);
+}
+
+using CountFn = void (*)(const Soa&, Counts&);
+CountFn count_for(PfhIsa isa) {
+  __builtin_cpu_init();
+  const bool avx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  const bool avx2 = __builtin_cpu_supports("avx2");
+  switch (isa) {
+    case PfhIsa::sse2:
+      return count_generic;
+    case PfhIsa::avx2:
+      return avx2 ? count_avx2 : nullptr;
+    case PfhIsa::avx512:
+      return avx512 ? count_avx512 : nullptr;
+    default:
+      // AVX2 first: as fast as AVX-512 here (an AMD EPYC runs 512-bit vectors as two halves)
+      // and never slowed by the clock drop some Intel parts take on 512-bit code.
+      return avx2 ? count_avx2 : avx512 ? count_avx512 : count_generic;
+  }
+}
+
+}  // namespace
+#pragma GCC pop_options
+
+bool pfh_histogram_with(const OrientedPoints& pts, PfhIsa isa, std::array<float, 125>& hist) {
+  static const CountFn best = count_for(PfhIsa::best);
+  const CountFn count = isa == PfhIsa::best ? best : count_for(isa);
+  if (!count) return false;
+  hist.fill(0.0f);
   const int n = static_cast<int>(pts.points.size());
-  if (n < 2) return hist;
-  // Structure of arrays, so Eigen's packet math runs the pair loop 4 (SSE) or 8 (AVX) wide.
-  std::vector<float> px(n), py(n), pz(n), nx(n), ny(n), nz(n);
+  if (n < 2) return true;
+  // Structure of arrays, padded by one vector of NaN positions (their pairs are not counted).
+  const size_t padded = static_cast<size_t>(n) + kMaxLanes;
+  std::vector<float> buf(7 * padded, 0.0f);
+  float* px = buf.data();
+  float *py = px + padded, *pz = py + padded, *nx = pz + padded, *ny = nx + padded,
+        *nz = ny + padded, *nn = nz + padded;
   for (int i = 0; i < n; ++i) {
     px[i] = pts.points[i].x();
     py[i] = pts.points[i].y();
@@ -118,76 +299,26 @@ std::array<float, 125> pfh_histogram(const OrientedPoints& pts) {
     nx[i] = pts.normals[i].x();
     ny[i] = pts.normals[i].y();
     nz[i] = pts.normals[i].z();
+    nn[i] = nx[i] * nx[i] + ny[i] * ny[i] + nz[i] * nz[i];
   }
-  constexpr int kBlock = 128;
-  using Blk = Eigen::Array<float, Eigen::Dynamic, 1, Eigen::ColMajor, kBlock, 1>;
-  using BlkI = Eigen::Array<int, Eigen::Dynamic, 1, Eigen::ColMajor, kBlock, 1>;
-  using Map = Eigen::Map<const Eigen::ArrayXf>;
-  // Bin edges of f1 = atan2(Y, X) at +-36 and +-108 degrees, tested with cross products.
-  const float c36 = static_cast<float>(std::cos(M_PI / 5)), s36 = static_cast<float>(std::sin(M_PI / 5));
-  const float c108 = static_cast<float>(std::cos(3 * M_PI / 5)),
-              s108 = static_cast<float>(std::sin(3 * M_PI / 5));
-  std::array<uint64_t, 125> counts{};
+  for (size_t i = n; i < padded; ++i) px[i] = py[i] = pz[i] = std::numeric_limits<float>::quiet_NaN();
+  Soa s{n, px, py, pz, nx, ny, nz, nn};
+  Counts counts{};
+  count(s, counts);
   uint64_t pairs = 0;
-  Blk dx, dy, dz, inv, a1, a2, ux, uy, uz, mx, my, mz, f3, vx, vy, vz, vn2, wx, wy, wz, f2, yy, xx;
-  BlkI bin;
-  Eigen::Array<bool, Eigen::Dynamic, 1, Eigen::ColMajor, kBlock, 1> swap, valid;
-  for (int i = 0; i + 1 < n; ++i) {
-    const float pix = px[i], piy = py[i], piz = pz[i], nix = nx[i], niy = ny[i], niz = nz[i];
-    for (int j0 = i + 1; j0 < n; j0 += kBlock) {
-      const int m = std::min(kBlock, n - j0);
-      const Map PX(px.data() + j0, m), PY(py.data() + j0, m), PZ(pz.data() + j0, m);
-      const Map NX(nx.data() + j0, m), NY(ny.data() + j0, m), NZ(nz.data() + j0, m);
-      dx = PX - pix;
-      dy = PY - piy;
-      dz = PZ - piz;
-      const Blk f4sq = dx * dx + dy * dy + dz * dz;
-      inv = (f4sq > 0.0f).select(f4sq.rsqrt(), 0.0f);
-      a1 = (nix * dx + niy * dy + niz * dz) * inv;
-      a2 = (NX * dx + NY * dy + NZ * dz) * inv;
-      // acos|a1| > acos|a2|  <=>  |a1| < |a2|: swap source and target.
-      swap = a1.abs() < a2.abs();
-      ux = swap.select(NX, nix);
-      uy = swap.select(NY, niy);
-      uz = swap.select(NZ, niz);
-      mx = swap.select(nix, NX);
-      my = swap.select(niy, NY);
-      mz = swap.select(niz, NZ);
-      f3 = swap.select(-a2, a1);
-      const Blk sgn = swap.select(Blk::Constant(m, -1.0f), 1.0f);
-      vx = sgn * (dy * uz - dz * uy);
-      vy = sgn * (dz * ux - dx * uz);
-      vz = sgn * (dx * uy - dy * ux);
-      vn2 = vx * vx + vy * vy + vz * vz;
-      valid = (f4sq > 0.0f) && (vn2 > 0.0f);
-      const Blk ivn = valid.select(vn2.rsqrt(), 0.0f);
-      vx *= ivn;
-      vy *= ivn;
-      vz *= ivn;
-      wx = uy * vz - uz * vy;
-      wy = uz * vx - ux * vz;
-      wz = ux * vy - uy * vx;
-      f2 = vx * mx + vy * my + vz * mz;
-      yy = wx * mx + wy * my + wz * mz;
-      xx = ux * mx + uy * my + uz * mz;
-      const BlkI i2 = ((f2 + 1.0f) * 2.5f).cast<int>().max(0).min(4);
-      const BlkI i3 = ((f3 + 1.0f) * 2.5f).cast<int>().max(0).min(4);
-      const BlkI pos = (yy >= 0.0f).cast<int>();
-      const BlkI i1 =
-          pos * (2 + (yy * c36 - xx * s36 >= 0.0f).cast<int>() +
-                 (yy * c108 - xx * s108 >= 0.0f).cast<int>()) +
-          (1 - pos) * ((yy * c36 + xx * s36 >= 0.0f).cast<int>() +
-                       (yy * c108 + xx * s108 >= 0.0f).cast<int>());
-      bin = i1 + 5 * i2 + 25 * i3;
-      for (int k = 0; k < m; ++k)
-        if (valid[k]) {
-          ++counts[bin[k]];
-          ++pairs;
-        }
-    }
+  std::array<uint64_t, 125> total{};
+  for (int b = 0; b < 125; ++b) {
+    total[b] = counts[0][b] + counts[1][b] + counts[2][b] + counts[3][b];
+    pairs += total[b];
   }
-  if (pairs == 0) return hist;
-  for (int b = 0; b < 125; ++b) hist[b] = static_cast<float>(static_cast<double>(counts[b]) / pairs);
+  if (pairs == 0) return true;
+  for (int b = 0; b < 125; ++b) hist[b] = static_cast<float>(static_cast<double>(total[b]) / pairs);
+  return true;
+}
+
+std::array<float, 125> pfh_histogram(const OrientedPoints& pts) {
+  std::array<float, 125> hist{};
+  pfh_histogram_with(pts, PfhIsa::best, hist);
   return hist;
 }
 

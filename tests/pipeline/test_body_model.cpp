@@ -33,7 +33,9 @@ TEST_CASE("body samples follow the density and carry consistent labels", "[body]
     CHECK(std::hypot(p.x(), p.z()) == Approx(spec.radius).margin(2 * jitter));
     CHECK(p.y() > 0.0);
     CHECK(p.y() < spec.length);
-    const bool front = p.z() >= 0.0;
+    // Front is z >= 0 on the grid: the samples on the symmetry plane (z = 0 up to the
+    // jitter) are front, whatever the sign of their jitter.
+    const bool front = p.z() > -1e-5;
     CHECK(body.label(3, i) == 2 * static_cast<int>(b) + (front ? 0 : 1));
     CHECK(body.label(2, i) == static_cast<int>(b));
     for (int lv = 0; lv < kLevelCount; ++lv) {
@@ -85,9 +87,10 @@ TEST_CASE("mirror maps swap left and right at every level", "[body]") {
     CHECK(body.bone_of(m) == mirror_bone(body.bone_of(i)));
     const Eigen::Vector3d p = body.local_points()[i];
     CHECK((body.local_points()[m] - Eigen::Vector3d(-p.x(), p.y(), p.z())).norm() < 4e-6);
+    // Every sample, those on the front/back boundary too (their half is decided on the grid,
+    // not by the jitter, which is not mirrored).
     for (int lv = 0; lv < kLevelCount; ++lv)
-      if (std::abs(p.z()) > 1e-5)  // front/back decided by the jitter on the symmetry plane
-        CHECK(body.label(lv, m) == BodyModel::mirror_label(lv, body.label(lv, i)));
+      CHECK(body.label(lv, m) == BodyModel::mirror_label(lv, body.label(lv, i)));
   }
 }
 

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <thread>
 
 using namespace bisector;
@@ -15,11 +16,29 @@ using namespace bisector::pipeline;
 
 namespace {
 
+// The 0.4 x 0.3 x 0.3 m box (box_object({0.2, 0.15, 0.15})) beside the right hand, turned
+// 0.3 rad about the vertical, a few centimetres from the hand and clear of the body. (It used
+// to sit 0.22 m in front of the hand's tip, where it held the front of the right thigh and
+// the hand itself: an IBS through interpenetrating shapes, whose weight went to the thigh.)
 RigFrame box_at_right_hand(const RigConfig& rig) {
   RigFrame f = test::rest_frame(rig);
-  f.object.position = test::bone_tip(rig, f, Bone::right_hand) + Eigen::Vector3d(0.22, -0.05, 0.05);
+  f.object.position = test::bone_tip(rig, f, Bone::right_hand) + Eigen::Vector3d(0.04, -0.25, 0.03);
   f.object.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
   return f;
+}
+
+// The least distance from a body sample to the inside of the box of half extents h at `pose`
+// (negative: the sample is inside).
+double clearance(const FeatureEngine& engine, const RigFrame& f, const Eigen::Vector3d& h) {
+  std::vector<Eigen::Vector3d> w;
+  engine.body().transform(f, w);
+  double least = std::numeric_limits<double>::infinity();
+  for (const auto& p : w) {
+    const Eigen::Vector3d q = f.object.orientation.inverse() * (p - f.object.position);
+    const Eigen::Vector3d out = (q.cwiseAbs() - h).cwiseMax(0.0);
+    least = std::min(least, out.norm() > 0.0 ? out.norm() : (q.cwiseAbs() - h).maxCoeff());
+  }
+  return least;
 }
 
 double level_l1(const FrameFeature& a, const FrameFeature& b, int lv) {
@@ -34,11 +53,14 @@ bool same(const FrameFeature& a, const FrameFeature& b) {
 
 }  // namespace
 
-// KNOWN FAILING (hidden until fixed; see the closing note of issue 4).
-TEST_CASE("features are normalised per level and distances stay in range", "[.][known-failing][feature]") {
+TEST_CASE("features are normalised per level and distances stay in range", "[feature]") {
   const RigConfig rig = test::test_rig();
   PipelineConfig cfg;
   FeatureEngine engine(rig, cfg, test::box_object({0.2, 0.15, 0.15}, 1000));
+  // The scene is what it says: the box is near the hand and no body sample is inside it.
+  const double gap = clearance(engine, box_at_right_hand(rig), {0.2, 0.15, 0.15});
+  CHECK(gap > 0.01);
+  CHECK(gap < 0.08);
   const FrameFeature a = engine.compute(box_at_right_hand(rig));
   REQUIRE(a.valid);
   for (int lv = 0; lv < kLevelCount; ++lv) {
@@ -63,6 +85,7 @@ TEST_CASE("features are normalised per level and distances stay in range", "[.][
   // Another frame: the box at the left foot.
   RigFrame g = test::rest_frame(rig);
   g.object.position = test::bone_tip(rig, g, Bone::left_foot) + Eigen::Vector3d(0.25, 0.0, 0.1);
+  CHECK(clearance(engine, g, {0.2, 0.15, 0.15}) > 0.01);
   const FrameFeature b = engine.compute(g);
   REQUIRE(b.valid);
   CHECK(d_multi(a, a, cfg.feature) == 0.0);
@@ -116,8 +139,7 @@ TEST_CASE("the same frame gives the same feature, from any thread", "[feature]")
   CHECK(same(again.compute(frames[2]), seq[2]));
 }
 
-// KNOWN FAILING (hidden until fixed; see the closing note of issue 4).
-TEST_CASE("a mirrored scene gives the mirrored feature", "[.][known-failing][feature]") {
+TEST_CASE("a mirrored scene gives the mirrored feature", "[feature]") {
   const RigConfig rig = test::test_rig();  // left and right bones of equal size
   PipelineConfig cfg;
   auto obj = test::box_object({0.2, 0.15, 0.15}, 1000);
@@ -147,8 +169,10 @@ TEST_CASE("a mirrored scene gives the mirrored feature", "[.][known-failing][fea
   CHECK(b.V[2][static_cast<int>(Bone::left_hand)] > 0.2f);
   for (int lv = 0; lv < kLevelCount; ++lv) {
     INFO("level " << lv);
-    // Equal up to the sampling jitter (1e-6 m), which is not mirrored.
-    CHECK(level_l1(am, b, lv) < 2e-3);
+    // Equal up to the sampling jitter (1e-6 m on a 3 cm grid), which is not mirrored: about
+    // 2e-5. (It was 4e-3 while samples on a bone's front/back boundary took the side of their
+    // jitter's sign, so that a sample and its mirror image could land in different halves.)
+    CHECK(level_l1(am, b, lv) < 1e-4);
     if (lv >= 1) CHECK(level_l1(a, b, lv) > 0.4);  // and the unmirrored feature is far
   }
   // The PFH points are drawn in ridge order, which mirroring changes: equal in distribution.
@@ -157,39 +181,134 @@ TEST_CASE("a mirrored scene gives the mirrored feature", "[.][known-failing][fea
 }
 
 TEST_CASE("culled and full input give the same feature on real frames", "[feature][real]") {
-  auto real = test::cmu_frames("115_02.bvh", 8);
+  // Three CMU clips with a box where the right hand is mid-clip: close contact, reaching and
+  // frames where the box is far away.
+  int clips = 0;
+  long all_left_out = 0, all_samples = 0;
+  for (const char* name : {"115_02.bvh", "141_09.bvh", "143_18.bvh"}) {
+    auto real = test::cmu_frames(name, 8);
+    if (!real) {
+      WARN("SKIPPED: " BISECTOR_SHARED_DATA "/cmu/" << name << " is absent");
+      continue;
+    }
+    ++clips;
+    INFO(name);
+    PipelineConfig culled_cfg, full_cfg;
+    full_cfg.ibs.cull = false;
+    auto obj = test::box_object({0.2, 0.15, 0.15}, 1000);
+    FeatureEngine culled(real->rig, culled_cfg, obj), full(real->rig, full_cfg, obj);
+    std::vector<FrameFeature> fc, ff;
+    long left_out = 0, samples = 0;
+    for (const RigFrame& f : real->frames) {
+      fc.push_back(culled.compute(f));
+      ff.push_back(full.compute(f));
+      REQUIRE(fc.back().valid == ff.back().valid);
+      left_out += fc.back().ibs.culled_sites + (1000 - fc.back().ibs.object_sites);
+      samples += static_cast<long>(culled.body().size()) + 1000;
+      CHECK(ff.back().ibs.culled_sites == 0);
+    }
+    // Culling does leave a good part of the samples out...
+    // (143_18 holds the box against the body most of the time: about 22%; the others 40-50%.)
+    CHECK(left_out > samples / 6);
+    all_left_out += left_out;
+    all_samples += samples;
+    std::vector<double> between;
+    for (size_t i = 0; i < ff.size(); ++i)
+      for (size_t j = i + 1; j < ff.size(); ++j)
+        if (ff[i].valid && ff[j].valid) between.push_back(frame_distance(ff[i], ff[j], full_cfg.feature));
+    REQUIRE(between.size() >= 10);
+    std::nth_element(between.begin(), between.begin() + between.size() / 2, between.end());
+    const double median = between[between.size() / 2];
+    REQUIRE(median > 0.0);
+    for (size_t i = 0; i < ff.size(); ++i) {
+      if (!ff[i].valid) continue;
+      const double d = frame_distance(fc[i], ff[i], full_cfg.feature);
+      INFO("frame " << i << ": d(culled, full) = " << d << ", median inter-frame d = " << median);
+      // ... and changes the feature by less than 1% of the median distance between frames
+      // (the issue's bound). In fact by rounding only: the kept ridges are cut back to the
+      // full diagram's, the shell is the full scene's, and the left-out sites have no ridge
+      // above cull_weight of the frame's best, so PFH points (drawn per ridge) agree too.
+      CHECK(d < 0.01 * median);
+      CHECK(d < 1e-4 * median);
+    }
+  }
+  CHECK(clips > 0);
+  CHECK(all_left_out > all_samples / 3);
+}
+
+TEST_CASE("every weighty ridge lies in its sites' free cones on real frames", "[feature][real]") {
+  // What culling relies on (object_model.h, body_model.h): the centre of a ridge is in the
+  // free cone of each of its sites at the level of the site's distance bound.
+  auto real = test::cmu_frames("115_02.bvh", 6);
   if (!real) {
     WARN("SKIPPED: " BISECTOR_SHARED_DATA "/cmu/115_02.bvh is absent");
     return;
   }
-  PipelineConfig culled_cfg, full_cfg;
-  full_cfg.ibs.cull = false;
+  PipelineConfig cfg;
+  cfg.ibs.cull = false;
   auto obj = test::box_object({0.2, 0.15, 0.15}, 1000);
-  FeatureEngine culled(real->rig, culled_cfg, obj), full(real->rig, full_cfg, obj);
-  std::vector<FrameFeature> fc, ff;
-  int culled_sites = 0;
+  FeatureEngine engine(real->rig, cfg, obj);
+  const BodyModel& body = engine.body();
+  long checked = 0, solid_checked = 0;
+  auto inside = [](const Eigen::Vector3d& e, const FreeCone& c) {
+    if (c.half_angle >= M_PI) return true;
+    if (c.half_angle < 0.0f) return false;
+    return std::acos(std::clamp(e.dot(c.axis.cast<double>()), -1.0, 1.0)) <= c.half_angle;
+  };
   for (const RigFrame& f : real->frames) {
-    fc.push_back(culled.compute(f));
-    ff.push_back(full.compute(f));
-    REQUIRE(fc.back().valid == ff.back().valid);
-    culled_sites += fc.back().ibs.culled_sites;
-    CHECK(ff.back().ibs.culled_sites == 0);
+    const FrameIbs a = engine.analyse(f);
+    if (!a.feature.valid) continue;
+    const Eigen::Matrix3d ro = f.object.orientation.normalized().toRotationMatrix();
+    // Bones whose solid zone holds no object sample.
+    std::array<bool, kBoneCount> solid{};
+    for (int b = 0; b < kBoneCount; ++b) {
+      const Bone bone = static_cast<Bone>(b);
+      const double m = body.solid_margin(bone) + 1e-6, R = real->rig.bones[b].radius + m;
+      const Eigen::Vector3d dir = f.bones[b].orientation.normalized() * Eigen::Vector3d::UnitY();
+      solid[b] = true;
+      for (const auto& p : a.object_world) {
+        const Eigen::Vector3d v = p - f.bones[b].position;
+        const double y = v.dot(dir);
+        if (y > -R && y < real->rig.bones[b].length + R && (v - y * dir).norm() < R) solid[b] = false;
+      }
+    }
+    for (size_t k = 0; k < a.ibs.ridges.size(); ++k) {
+      if (!(a.weights[k] > 0.0)) continue;
+      const IbsRidge& r = a.ibs.ridges[k];
+      const int bs = a.site_sample[r.body_site], os = a.site_sample[r.object_site];
+      const Bone bone = body.bone_of(bs);
+      const Eigen::Quaterniond rb = f.bone(bone).orientation.normalized();
+      const Eigen::Vector3d& pb = a.body_world[bs];
+      const Eigen::Vector3d& po = a.object_world[os];
+      const double nn = obj->nearest(ro.transpose() * (pb - f.object.position)).second;
+      const int lb_level = free_cone_level(0.5 * nn);
+      if (lb_level >= 0) {
+        const Eigen::Vector3d e = rb.inverse() * (r.centre - pb).normalized();
+        INFO("body sample " << bs << " level " << lb_level);
+        CHECK(inside(e, body.free_cone(bs, lb_level)));
+        ++checked;
+        if (solid[static_cast<int>(bone)]) {
+          CHECK(inside(e, body.free_cone(bs, lb_level, true)));
+          ++solid_checked;
+        }
+      }
+      double lb = std::numeric_limits<double>::infinity();
+      for (int b = 0; b < kBoneCount; ++b) {
+        const Eigen::Vector3d dir = f.bones[b].orientation.normalized() * Eigen::Vector3d::UnitY();
+        const double t = std::clamp((po - f.bones[b].position).dot(dir), 0.0, real->rig.bones[b].length);
+        lb = std::min(lb, (po - f.bones[b].position - t * dir).norm() - real->rig.bones[b].radius - 1e-5);
+      }
+      const int ob_level = free_cone_level(0.5 * lb);
+      if (ob_level >= 0) {
+        const Eigen::Vector3d e = ro.transpose() * (r.centre - po).normalized();
+        INFO("object sample " << os << " level " << ob_level);
+        CHECK(inside(e, obj->free_cone(os, ob_level)));
+        ++checked;
+      }
+    }
   }
-  CHECK(culled_sites > 0);
-  std::vector<double> between;
-  for (size_t i = 0; i < ff.size(); ++i)
-    for (size_t j = i + 1; j < ff.size(); ++j)
-      if (ff[i].valid && ff[j].valid) between.push_back(frame_distance(ff[i], ff[j], full_cfg.feature));
-  REQUIRE(between.size() >= 10);
-  std::nth_element(between.begin(), between.begin() + between.size() / 2, between.end());
-  const double median = between[between.size() / 2];
-  REQUIRE(median > 0.0);
-  for (size_t i = 0; i < ff.size(); ++i) {
-    if (!ff[i].valid) continue;
-    const double d = frame_distance(fc[i], ff[i], full_cfg.feature);
-    INFO("frame " << i << ": d(culled, full) = " << d << ", median inter-frame d = " << median);
-    CHECK(d < 0.01 * median);
-  }
+  CHECK(checked > 500);
+  CHECK(solid_checked > 100);
 }
 
 TEST_CASE("invalid frames give a reason, never a crash", "[feature]") {

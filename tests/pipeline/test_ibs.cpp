@@ -9,7 +9,9 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
+#include <utility>
 
 using namespace bisector;
 using namespace bisector::pipeline;
@@ -117,6 +119,63 @@ TEST_CASE("two parallel sampled planes give the mid-plane", "[ibs]") {
   check_voronoi_property(s, *ibs, 1e-9);
 }
 
+TEST_CASE("left-out sites cut the ridges back to the full diagram's", "[ibs]") {
+  // Two clouds facing each other across a gap, inside a shell; then half of each cloud is
+  // left out (every site of the back half and some of the front).
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  IbsSites full;
+  for (int i = 0; i < 300; ++i) full.points.emplace_back(0.3 * u(rng), 0.4 * u(rng), 0.4 * u(rng));
+  for (int i = 0; i < 300; ++i) full.points.emplace_back(0.4 + 0.3 * u(rng), 0.4 * u(rng), 0.4 * u(rng));
+  full.body = full.object = 300;
+  for (const auto& p : fibonacci_shell({0.35, 0.2, 0.2}, 1.2, 200)) full.points.push_back(p);
+  IbsSites cut;
+  std::vector<int> orig;  // cut site -> full site
+  auto leave_out = [&](int i) {
+    const double x = full.points[i].x();
+    return i < 300 ? (x < 0.15 || (x < 0.25 && i % 3 == 0)) : (x > 0.55 || (x > 0.45 && i % 3 == 0));
+  };
+  for (int i = 0; i < 600; ++i) {
+    if (leave_out(i)) {
+      cut.left_out.push_back(full.points[i]);
+    } else {
+      cut.points.push_back(full.points[i]);
+      orig.push_back(i);
+      (i < 300 ? cut.body : cut.object) += 1;
+    }
+  }
+  for (int i = 600; i < static_cast<int>(full.points.size()); ++i) {
+    cut.points.push_back(full.points[i]);
+    orig.push_back(i);
+  }
+  REQUIRE(cut.left_out.size() > 200);
+  auto a = compute_ibs(full);
+  auto b = compute_ibs(cut);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  std::map<std::pair<int, int>, const IbsRidge*> in_full;
+  for (const IbsRidge& r : a->ridges) in_full[{r.body_site, r.object_site}] = &r;
+  size_t both = 0;
+  for (const IbsRidge& r : b->ridges) {
+    const auto it = in_full.find({orig[r.body_site], orig[r.object_site]});
+    REQUIRE(it != in_full.end());  // no ridge the full diagram does not have
+    const IbsRidge& f = *it->second;
+    CHECK(r.area == Approx(f.area).epsilon(1e-9));
+    CHECK((r.centre - f.centre).norm() < 1e-9);
+    CHECK(r.count == f.count);
+    // The polygon starts at the same vertex.
+    CHECK((b->vertices[b->polygon[r.first]] - a->vertices[a->polygon[f.first]]).norm() < 1e-9);
+    ++both;
+  }
+  // And every ridge of two kept sites is there.
+  size_t kept_pairs = 0;
+  for (const IbsRidge& f : a->ridges)
+    kept_pairs += !leave_out(f.body_site) && !leave_out(f.object_site);
+  CHECK(both == kept_pairs);
+  CHECK(b->clipped > 0);  // the cut did something
+  CHECK(kept_pairs > 50);
+}
+
 TEST_CASE("degenerate sites give errors or an empty IBS, never a crash", "[ibs]") {
   SECTION("too few sites: qhull's message") {
     IbsSites s;
@@ -167,8 +226,7 @@ TEST_CASE("degenerate sites give errors or an empty IBS, never a crash", "[ibs]"
   }
 }
 
-// KNOWN FAILING (hidden until fixed; see the closing note of issue 4).
-TEST_CASE("the Fibonacci shell is on the sphere and mirror-symmetric", "[.][known-failing][ibs]") {
+TEST_CASE("the Fibonacci shell is on the sphere and mirror-symmetric", "[ibs]") {
   const Eigen::Vector3d c(0.3, -0.2, 1.0);
   for (int n : {1, 2, 7, 200, 333}) {
     const auto pts = fibonacci_shell(c, 2.0, n);
@@ -181,10 +239,15 @@ TEST_CASE("the Fibonacci shell is on the sphere and mirror-symmetric", "[.][know
       CHECK(best < 1e-12);
     }
   }
-  // Evenly spread: no two sites much closer than the mean spacing.
-  const auto pts = fibonacci_shell(c, 1.0, 400);
-  double closest = 1e9;
-  for (size_t i = 0; i < pts.size(); ++i)
-    for (size_t j = i + 1; j < pts.size(); ++j) closest = std::min(closest, (pts[i] - pts[j]).norm());
-  CHECK(closest > 0.5 * std::sqrt(4 * M_PI / 400));
+  // Evenly spread: no two sites much closer than the mean spacing sqrt(4 pi / n), mirror
+  // images included (a plain Fibonacci sphere keeps 0.87 of it; ours about 0.8, where the
+  // spiral meets the ring of self-mirrored sites on the plane of symmetry).
+  for (int n : {50, 200, 201, 400, 1000, 2000}) {
+    const auto pts = fibonacci_shell(c, 1.0, n);
+    double closest = 1e9;
+    for (size_t i = 0; i < pts.size(); ++i)
+      for (size_t j = i + 1; j < pts.size(); ++j) closest = std::min(closest, (pts[i] - pts[j]).norm());
+    INFO("n = " << n);
+    CHECK(closest > 0.75 * std::sqrt(4 * M_PI / n));
+  }
 }

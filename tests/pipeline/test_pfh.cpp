@@ -1,11 +1,14 @@
-// PFH pair features and bins against values computed by PCL 1.13 itself, and the fast
-// all-pairs histogram against the plain per-pair computation.
+// PFH pair features and bins against values computed by PCL 1.13 itself, the fast all-pairs
+// histogram against the plain per-pair computation and across instruction sets, and the
+// stability of the points drawn on the IBS.
+#include <bisector/pipeline/ibs.h>
 #include <bisector/pipeline/pfh.h>
 
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <random>
+#include <utility>
 
 using namespace bisector::pipeline;
 
@@ -167,4 +170,71 @@ TEST_CASE("pfh of fewer than two points is empty", "[pfh]") {
   one.normals.emplace_back(0, 0, 1);
   const auto h = pfh_histogram(one);
   for (float v : h) CHECK(v == 0.0f);
+}
+
+TEST_CASE("every instruction set gives the same histogram", "[pfh]") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  OrientedPoints pts;
+  for (int i = 0; i < 437; ++i) {  // not a multiple of the vector width
+    pts.points.emplace_back(u(rng), u(rng), u(rng));
+    // Runs of equal normals, as points drawn on one ridge have.
+    if (i % 4 != 0 && !pts.normals.empty()) {
+      pts.normals.push_back(pts.normals.back());
+    } else {
+      pts.normals.push_back(Eigen::Vector3f(u(rng), u(rng), u(rng)).normalized());
+    }
+  }
+  std::array<float, 125> sse{}, other{};
+  REQUIRE(pfh_histogram_with(pts, PfhIsa::sse2, sse));
+  CHECK(pfh_histogram(pts) == sse);
+  int ran = 0;
+  for (PfhIsa isa : {PfhIsa::avx2, PfhIsa::avx512}) {
+    if (!pfh_histogram_with(pts, isa, other)) continue;  // the CPU lacks it
+    ++ran;
+    CHECK(other == sse);
+  }
+  WARN("instruction sets compared with SSE2: " << ran);
+}
+
+TEST_CASE("a ridge keeps its PFH points when other ridges change", "[pfh]") {
+  // Ten square ridges side by side; the middle one's weight changes a little.
+  Ibs ibs;
+  for (int k = 0; k < 10; ++k) {
+    const int v0 = static_cast<int>(ibs.vertices.size());
+    for (auto [x, y] : {std::pair{0.0, 0.0}, {0.1, 0.0}, {0.1, 0.1}, {0.0, 0.1}})
+      ibs.vertices.emplace_back(x + 0.2 * k, y, 0.0);
+    IbsRidge r;
+    r.first = static_cast<int>(ibs.polygon.size());
+    r.count = 4;
+    r.normal = Eigen::Vector3d::UnitZ();
+    r.area = 0.01;
+    for (int i = 0; i < 4; ++i) ibs.polygon.push_back(v0 + i);
+    ibs.ridges.push_back(r);
+  }
+  std::vector<double> w(10, 1.0), w2 = w;
+  w2[5] = 1.002;
+  std::vector<uint64_t> keys{10, 11, 12, 13, 14, 15, 16, 17, 18, 19};
+  const OrientedPoints a = sample_ibs(ibs, w, 1000, 1, &keys);
+  const OrientedPoints b = sample_ibs(ibs, w2, 1000, 1, &keys);
+  REQUIRE(a.points.size() == 1000);
+  REQUIRE(b.points.size() == 1000);
+  // Points are found again by position: all but the few near a shifted count.
+  int same = 0;
+  for (const auto& p : a.points)
+    for (const auto& q : b.points)
+      if ((p - q).norm() < 1e-7f) {
+        ++same;
+        break;
+      }
+  CHECK(same >= 995);
+  // The same ridges under other names are drawn elsewhere inside them.
+  std::vector<uint64_t> renamed{20, 21, 22, 23, 24, 25, 26, 27, 28, 29};
+  const OrientedPoints c = sample_ibs(ibs, w, 1000, 1, &renamed);
+  int moved = 0;
+  for (size_t i = 0; i < a.points.size(); ++i) moved += (a.points[i] - c.points[i]).norm() > 1e-7f;
+  CHECK(moved > 900);
+  // Without keys, ridges are named by their index: the same as keys 0..9.
+  std::vector<uint64_t> index{0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+  CHECK(sample_ibs(ibs, w, 1000, 1).points == sample_ibs(ibs, w, 1000, 1, &index).points);
 }

@@ -16,10 +16,10 @@ struct SamplingConfig {
 
 struct IbsConfig {
   double shell_radius_factor = 0.5;    ///< shell sphere radius / scene bounding-box diagonal
-  double shell_sites_fraction = 0.1;   ///< shell sites = fraction * (body + object sites)
+  double shell_sites_fraction = 0.1;   ///< shell sites = fraction * (body + object samples, culled or not)
   int shell_sites_min = 200;
-  bool cull = true;                    ///< leave out body sites that cannot weigh
-  double cull_weight = 1e-4;           ///< ... those whose best w_distance is below this
+  bool cull = true;                    ///< leave out body and object samples that cannot weigh
+  double cull_weight = 1e-4;           ///< ... whose best w_distance is below this times the frame's best
   double jitter = 1e-6;                ///< m, breaks perfectly regular sample grids
 };
 

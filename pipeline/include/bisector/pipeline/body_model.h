@@ -6,8 +6,8 @@
 //  level 1 (6 regions):  0 head, 1 torso, 2 left arm, 3 right arm, 4 left leg, 5 right leg
 //                        (arm = upper arm, forearm, hand; leg = thigh, shin, foot).
 //  level 2 (14 regions): the Bone enum value.
-//  level 3 (28 regions): 2 * bone + half, half 0 = front (bone-local z >= 0, anterior),
-//                        1 = back (z < 0).
+//  level 3 (28 regions): 2 * bone + half, half 0 = front (bone-local z >= 0, anterior,
+//                        on the sample grid before jitter), 1 = back (z < 0).
 //  level 4 (38 regions): bones in Bone order, each taking 2 consecutive labels (front, back),
 //                        except torso, upper arms and thighs which take 4:
 //                        front-proximal, front-distal, back-proximal, back-distal
@@ -15,6 +15,7 @@
 // Mirror maps swap left and right and keep front/back and proximal/distal.
 #pragma once
 
+#include <bisector/pipeline/object_model.h>
 #include <bisector/pipeline_config.h>
 #include <bisector/rig.h>
 #include <bisector/sample.h>
@@ -55,6 +56,34 @@ class BodyModel {
   /// x negated); i itself if the twin bones differ in size.
   size_t mirror_sample(size_t i) const { return mirror_[i]; }
 
+  /// The free cone (object_model.h) of sample i at `level`, in its bone's coordinates, against
+  /// the samples of its own bone (the others move): a conservative bound for culling.
+  ///
+  /// `solid`: the cone that also blocks the balls which, shrunk by solid_margin(bone), enter
+  /// the bone's solid cylinder. Every point of the lateral surface is within the margin of a
+  /// sample, so an empty ball shrunk by it never crosses the lateral surface: it enters the
+  /// solid only by lying inside it or through an (unsampled) end cap. Inside, its partner
+  /// site is within the margin of the solid; through a cap, the ball only reaches samples
+  /// less than radius + margin from that end (those rings keep their hollow cones), or has
+  /// its partner within radius + margin beyond that end and of the axis. So solid cones hold
+  /// for a frame in which no other site lies in solid_zone(bone): the cylinder of radius
+  /// R + m around the axis from R + m before its start to R + m past its end, m the margin.
+  const FreeCone& free_cone(size_t i, int level, bool solid = false) const {
+    return (solid ? solid_cones_ : cones_)[i * kFreeConeLevels + level];
+  }
+  /// The covering radius of bone b's lateral surface by its samples (with their jitter).
+  double solid_margin(Bone b) const { return margin_[static_cast<int>(b)]; }
+
+  /// Balls (bone coordinates) over a dozen neighbouring samples each, holding all of bone b's
+  /// samples between them, and one ball holding them all: what the object's culling tests.
+  struct Ball {
+    Eigen::Vector3d centre;
+    double radius;
+  };
+  const Ball* patches_begin(Bone b) const { return patches_.data() + patch_begin_[static_cast<int>(b)]; }
+  const Ball* patches_end(Bone b) const { return patches_.data() + patch_begin_[static_cast<int>(b) + 1]; }
+  const Ball& bone_ball(Bone b) const { return bone_ball_[static_cast<int>(b)]; }
+
   /// World positions of every sample for the frame's bone poses (out is resized to size()).
   void transform(const RigFrame& frame, std::vector<Eigen::Vector3d>& out) const;
 
@@ -72,6 +101,11 @@ class BodyModel {
   std::vector<Eigen::Vector3d> local_;
   std::vector<SampleLabels> labels_;
   std::vector<uint32_t> mirror_;
+  std::vector<FreeCone> cones_, solid_cones_;
+  std::array<double, kBoneCount> margin_{};
+  std::vector<Ball> patches_;
+  std::array<size_t, kBoneCount + 1> patch_begin_{};
+  std::array<Ball, kBoneCount> bone_ball_{};
   std::array<size_t, kBoneCount + 1> begin_{};
 };
 

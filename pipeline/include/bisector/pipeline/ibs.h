@@ -18,6 +18,11 @@ struct IbsSites {
   std::vector<Eigen::Vector3d> points;
   int body = 0;
   int object = 0;
+  /// Sites of the scene left out of the diagram (culled). Every ridge is cut back to where
+  /// none of them is nearer than its own two sites, which makes it the ridge of the diagram
+  /// with them (without them, cells only grow); ridges then touch the shell only if their cut
+  /// polygon does. Only ridges of left-out sites themselves are missing.
+  std::vector<Eigen::Vector3d> left_out;
   int shell() const { return static_cast<int>(points.size()) - body - object; }
 };
 
@@ -38,6 +43,8 @@ struct Ibs {
   std::vector<int> polygon;               ///< ridge polygons as indices into `vertices`
   std::vector<IbsRidge> ridges;           ///< sorted by (body_site, object_site)
   int dropped_open = 0;   ///< body-object ridges dropped: touching the shell or infinity
+  int clipped = 0;        ///< ridges cut back by left-out sites
+  int dropped_clipped = 0;  ///< ridges that left-out sites cut away entirely
   double qhull_seconds = 0.0;  ///< the Delaunay triangulation
   double walk_seconds = 0.0;   ///< extracting the ridges
 };
@@ -54,7 +61,11 @@ Result<Ibs> compute_ibs(const IbsSites& sites);
 Result<int> delaunay_only(const std::vector<Eigen::Vector3d>& points);
 
 /// `count` sites on a sphere (a Fibonacci spiral, which has no pole clusters), symmetric
-/// under x -> -x about the centre so that a mirrored scene gets a mirrored shell.
+/// under x -> -x about the centre so that a mirrored scene gets a mirrored shell: a spiral
+/// over x > 0, its mirror image, and a ring on the plane x = 0. No two sites are much closer
+/// than the mean spacing (0.8 of it). Each site's distance from the centre differs from
+/// `radius` by at most 1e-9 of it (deterministically; mirror images alike), so that qhull
+/// never sees exactly cospherical sites.
 std::vector<Eigen::Vector3d> fibonacci_shell(const Eigen::Vector3d& centre, double radius,
                                              int count);
 

@@ -34,15 +34,28 @@ struct OrientedPoints {
 
 /// `count` points on the IBS, each ridge receiving points in proportion to its weight
 /// (weights[k] for ridge k: area x w_distance x w_angle). Systematic sampling along the
-/// ridges in their (body, object) order, uniform within a ridge, so that the result is
-/// deterministic and changes little when a few weights change. Normals are the ridges'
-/// (towards the object). All weights zero -> empty.
+/// ridges in their (body, object) order decides how many points each ridge gets; where a
+/// ridge's j-th point lies (fan triangle by area, then uniform in it) is drawn from a stream
+/// seeded by (seed, keys[k], j), keys[k] naming the ridge independently of the diagram (the
+/// engine uses its body and object sample numbers; no keys: k). So the result is deterministic,
+/// and a ridge keeps its points when other ridges come or go or change weight a little
+/// (culling, a neighbouring frame), instead of every later point moving. Normals are the
+/// ridges' (towards the object). All weights zero -> empty.
 OrientedPoints sample_ibs(const Ibs& ibs, const std::vector<double>& weights, int count,
-                          uint64_t seed);
+                          uint64_t seed, const std::vector<uint64_t>* keys = nullptr);
 
 /// The histogram of the bins of every pair (i < j) of points, divided by the number of
-/// pairs counted so that it sums to 1 (all zero if no pair counts). Vectorised; bins equal
-/// pfh_bin(pair_features(...)) except for pairs exactly on a bin boundary.
+/// pairs counted so that it sums to 1 (all zero if no pair counts). Vectorised (AVX2, AVX-512
+/// or SSE2, chosen at run time; the same bins on each): the bins are decided from PCL's
+/// features rewritten without divisions, so they equal
+/// pfh_bin(pair_features(...)) except for pairs within float rounding of a bin edge.
 std::array<float, 125> pfh_histogram(const OrientedPoints& pts);
+
+/// The instruction sets pfh_histogram can run on; `best` (what it uses) is AVX2 if the CPU has
+/// it, else AVX-512, else SSE2.
+enum class PfhIsa { best, sse2, avx2, avx512 };
+/// pfh_histogram on a given instruction set (for tests and the benchmark): false, and `out`
+/// untouched, if the CPU does not have it.
+bool pfh_histogram_with(const OrientedPoints& pts, PfhIsa isa, std::array<float, 125>& out);
 
 }  // namespace bisector::pipeline
