@@ -1,6 +1,7 @@
 // `bisector db info|list-log|promote`: what a database holds, the live pipeline's
 // interaction log, and turning a logged interaction into a labelled clip.
 #include <bisector/recognizer/database.h>
+#include <bisector/recognizer/indexer.h>
 
 #include <cstdio>
 #include <ctime>
@@ -32,6 +33,9 @@ void run_info(const std::string& path) {
     for (const auto& [l, n] : by_label) std::printf(" %s %d", l.c_str(), n);
     std::printf("\n");
   }
+  auto rate = recognizer::indexed_rate(db);
+  if (rate.ok() && rate->has_value())
+    std::printf("  indexed at %g frames/s (bisector index --rate; queries use the same)\n", **rate);
   if (info->thresholds.empty()) std::printf("  no class thresholds set\n");
   for (const auto& [l, t] : info->thresholds) std::printf("  threshold %-10s %.6g\n", l.c_str(), t);
 }

@@ -22,6 +22,7 @@ struct QueryArgs {
   std::string config;
   int threads = 0;
   bool brute_force = false;
+  double rate = -1.0;  // < 0: the rate the database was indexed at (else the config's)
 };
 
 std::string json_str(const std::string& s) {
@@ -66,6 +67,12 @@ void run_query(const QueryArgs& a) {
   recognizer::IndexOptions opts;
   opts.config = cfg;
   opts.threads = a.threads;
+  opts.rate = a.rate;
+  if (opts.rate < 0) {
+    auto stored = recognizer::indexed_rate(*db);
+    if (!stored.ok()) throw BisectorError(stored.error());
+    if (stored->has_value()) opts.rate = **stored;
+  }
   recognizer::EngineCache engines(cfg);
 
   struct Row {
@@ -193,6 +200,10 @@ void register_query(CLI::App& app) {
                   "Pipeline config TOML (default: config/pipeline/default.toml); must match the "
                   "one the database was indexed with");
   cmd->add_option("--threads", a->threads, "Threads for the query's features (0 = all cores)");
+  cmd->add_option("--rate", a->rate,
+                  "Frames per second given to the query's features (default: the rate the "
+                  "database was indexed at, as `bisector index --rate` recorded it; for older "
+                  "databases the config's live.feature_rate; 0 = every frame)");
   cmd->add_flag("--brute-force", a->brute_force,
                 "Run every DTW instead of the pruned search (same answer; for comparison)");
   cmd->callback([a] { run_query(*a); });

@@ -3,9 +3,13 @@
 
 #include <bisector/pipeline/frame_assembly.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <thread>
 
@@ -137,7 +141,20 @@ std::vector<std::unique_ptr<FeatureMethod>> make_methods(const IndexOptions& opt
 double effective_rate(const IndexOptions& opts) {
   return opts.rate < 0 ? opts.config.live.feature_rate : opts.rate;
 }
+constexpr const char* kRateKey = "index.feature_rate";
 }  // namespace
+
+Result<std::optional<double>> indexed_rate(Database& db) {
+  auto v = db.meta(kRateKey);
+  if (!v.ok()) return v.error();
+  if (!v->has_value()) return std::optional<double>{};
+  const std::string& text = **v;
+  double d = 0.0;
+  const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), d);
+  if (ec != std::errc() || p != text.data() + text.size() || !(d >= 0.0))
+    return Error{"meta " + std::string(kRateKey) + "='" + text + "' is not a rate", db.path(), {}, {}};
+  return std::optional<double>{d};
+}
 
 Result<Sequence> query_sequence(const LoadedSession& s, int segment, const FeatureMethod& method,
                                 EngineCache& engines, const IndexOptions& opts) {
@@ -172,6 +189,20 @@ IndexReport index_sessions(Database& db, const std::vector<std::string>& files,
   const auto t0 = std::chrono::steady_clock::now();
   IndexReport rep;
   rep.sessions = static_cast<int>(files.size());
+  {
+    const double rate = effective_rate(opts);
+    auto stored = indexed_rate(db);
+    if (!stored.ok()) throw BisectorError(stored.error());
+    if (!stored->has_value()) {
+      if (auto st = db.set_meta(kRateKey, fmt::format("{}", rate)); !st.ok())
+        throw BisectorError(st.error());
+    } else if (std::fabs(**stored - rate) > 1e-9 * std::max(1.0, rate)) {
+      throw BisectorError(Error{fmt::format("the database was indexed at {} frames/s; indexing at {} "
+                                            "would mix rates (use --rate {}, or another database)",
+                                            **stored, rate, **stored),
+                                db.path(), {}, {}});
+    }
+  }
   const auto methods = make_methods(opts);
   std::vector<const FeatureMethod*> mptr;
   for (const auto& m : methods) mptr.push_back(m.get());

@@ -229,9 +229,12 @@ std::string ReplaySource::describe() const {
   if (o.start >= 0.0) s << " from " << o.start << " s";
   if (o.end >= 0.0) s << " to " << o.end << " s";
   if (o.loop) s << " loop";
+  if (o.live) s << " as live";
   s << " (" << (impl_->i1 - impl_->i0) << " samples)";
   return s.str();
 }
+
+bool ReplaySource::is_live() const { return impl_->opts.live; }
 
 std::optional<RigConfig> ReplaySource::rig() const { return impl_->session->rig; }
 
@@ -295,15 +298,18 @@ Result<std::pair<std::string, ReplayOptions>> parse_replay_spec(const std::strin
             return bad("replay option batch='" + val + "' must be a whole number >= 1");
           o.batch = size_t(d);
         }
-      } else if (key == "loop") {
+      } else if (key == "loop" || key == "live") {
+        bool flag = false;
         if (val == "1" || val == "true" || val == "yes")
-          o.loop = true;
+          flag = true;
         else if (val == "0" || val == "false" || val == "no")
-          o.loop = false;
+          flag = false;
         else
-          return bad("replay option loop='" + val + "' must be 1 or 0");
+          return bad("replay option " + key + "='" + val + "' must be 1 or 0");
+        (key == "loop" ? o.loop : o.live) = flag;
       } else {
-        return bad("unknown replay option '" + key + "' (known: factor, start, end, loop, batch)");
+        return bad("unknown replay option '" + key +
+                   "' (known: factor, start, end, loop, batch, live)");
       }
     }
   }

@@ -22,8 +22,9 @@ const std::vector<SourceKind>& source_kinds() {
   // (their open functions live in drivers/, declared in a drivers header included above).
   static const std::vector<SourceKind> kinds = {
       {"replay:",
-       "replay:FILE[?factor=F&start=S&end=E&loop=1]  a recorded session (factor 1 real time, "
-       "0 as fast as possible; start/end in s into the recording)",
+       "replay:FILE[?factor=F&start=S&end=E&loop=1&live=1]  a recorded session (factor 1 real "
+       "time, 0 as fast as possible; start/end in s into the recording; live=1 treats it as "
+       "hardware: frames the features cannot keep up with are dropped and counted)",
        &open_replay_kind},
       {"polhemus-usb", "polhemus-usb[:SERIAL]  a Polhemus Liberty/Patriot/Latus on USB (vendor 0f44)",
        &drivers::open_polhemus_usb_spec},

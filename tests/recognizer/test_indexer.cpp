@@ -73,6 +73,16 @@ TEST_CASE("index sessions, skip what is indexed, survive bad files, query", "[in
   CHECK(again.failed == 2);
   CHECK(db->clip_records("multi_pfh")->size() == ours->size());
 
+  // The rate is recorded; indexing into the same database at another rate is refused.
+  auto rate = indexed_rate(*db);
+  REQUIRE(rate.ok());
+  REQUIRE(rate->has_value());
+  CHECK(**rate == 2.0);
+  IndexOptions other = opts;
+  other.rate = 10.0;
+  CHECK_THROWS_WITH(index_sessions(*db, files, other),
+                    Catch::Contains("indexed at 2 frames/s") && Catch::Contains("--rate 2"));
+
   // A query with segment 0 of session a finds clip (a, 0) first, at distance 0.
   const auto method = make_method("multi_pfh", opts.config);
   auto loaded = load_session(files[0], opts.config);

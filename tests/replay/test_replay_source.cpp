@@ -233,6 +233,11 @@ TEST_CASE("replay specs parse, and bad ones say what is wrong") {
   CHECK(p->second.end == 3.0);
   CHECK(p->second.loop);
   CHECK(p->second.batch == 8);
+  CHECK_FALSE(p->second.live);
+  auto live = parse_replay_spec("replay:x.bsn?live=1&factor=1");
+  REQUIRE(live.ok());
+  CHECK(live->second.live);
+  CHECK_THAT(parse_replay_spec("replay:x?live=2").error().message, Catch::Contains("live='2'"));
   auto plain = parse_replay_spec("x.bsn");
   REQUIRE(plain.ok());
   CHECK(plain->first == "x.bsn");

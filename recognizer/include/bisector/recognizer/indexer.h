@@ -80,10 +80,17 @@ struct IndexReport {
   std::vector<std::string> problems;  ///< one line per failed or damaged session
 };
 
+/// The frame rate a database's clips were indexed at (meta key "index.feature_rate"), if the
+/// database records one (those indexed before it was recorded do not). Queries should give
+/// their features the same rate.
+Result<std::optional<double>> indexed_rate(Database& db);
+
 /// Indexes session files into `db`: each labelled segment becomes a clip with key-frames for
 /// every method; one transaction per session (an interrupted run resumes where it stopped);
 /// sessions already indexed (same content hash) are skipped; a corrupt session is reported
-/// and recorded as failed, and the batch goes on.
+/// and recorded as failed, and the batch goes on. The rate is recorded in the database on first
+/// use; indexing at another rate into the same database throws BisectorError (clips indexed at
+/// two rates would not be comparable).
 IndexReport index_sessions(Database& db, const std::vector<std::string>& files,
                            const IndexOptions& opts,
                            const std::function<void(const IndexProgress&)>& progress = {});

@@ -22,6 +22,11 @@ struct ReplayOptions {
   /// end), and frame_no by the pass's frame count, so downstream sees one continuous stream.
   bool loop = false;
   size_t batch = 64;  ///< at most this many samples per read()
+  /// Present the replay as a live device (is_live() true): the pipeline then treats it as
+  /// hardware, decimating frames to the feature rate and dropping (and counting) frames its
+  /// workers cannot keep up with, instead of making the source wait. For rehearsing a rig's
+  /// timing (factor 1) and for bench_live. The source itself still never skips a sample.
+  bool live = false;
 };
 
 /// Checks options (factor finite and >= 0, start < end when both are set, batch > 0).
@@ -39,7 +44,7 @@ class ReplaySource : public drivers::Source {
   ~ReplaySource() override;
 
   std::string describe() const override;
-  bool is_live() const override { return false; }
+  bool is_live() const override;
   std::optional<RigConfig> rig() const override;
   double nominal_rate() const override;
   drivers::ReadStatus read(drivers::SampleBatch& out, std::chrono::milliseconds timeout) override;
@@ -54,7 +59,7 @@ class ReplaySource : public drivers::Source {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Parses "replay:FILE[?factor=F&start=S&end=E&loop=1&batch=N]" (the "replay:" prefix
+/// Parses "replay:FILE[?factor=F&start=S&end=E&loop=1&batch=N&live=1]" (the "replay:" prefix
 /// optional; the query starts at the last '?'). Errors name the spec and the bad key.
 Result<std::unique_ptr<ReplaySource>> open_replay(const std::string& spec);
 /// Just the parsing half of open_replay: the file name and options of a spec.
