@@ -108,6 +108,14 @@ struct Data {
   }
 };
 
+// The culled engine's config: the defaults, or ibs.cull_weight from BISECTOR_BENCH_CULL_WEIGHT
+// (to measure what a looser cut would buy; the summary reports what it costs in accuracy).
+PipelineConfig bench_culled_config() {
+  PipelineConfig c;
+  if (const char* w = std::getenv("BISECTOR_BENCH_CULL_WEIGHT")) c.ibs.cull_weight = std::atof(w);
+  return c;
+}
+
 // A few clips of the synthetic dataset, different objects and classes, 8 frames each.
 bool synthetic_sets(Data& d) {
   namespace synth = replay::synth;
@@ -122,7 +130,7 @@ bool synthetic_sets(Data& d) {
       (std::filesystem::temp_directory_path() / "bisector-bench-objects").string();
   std::filesystem::create_directories(mesh_dir);
   synth::write_object_meshes(mesh_dir);
-  PipelineConfig culled_cfg, full_cfg;
+  PipelineConfig culled_cfg = bench_culled_config(), full_cfg;
   full_cfg.ibs.cull = false;
   for (size_t k = 0; k < specs.size() && d.sets.size() < 6; k += specs.size() / 6) {
     const synth::SynthClip clip = synth::simulate_clip(specs[k]);
@@ -155,7 +163,7 @@ bool synthetic_sets(Data& d) {
 }
 
 bool cmu_sets(Data& d) {
-  PipelineConfig culled_cfg, full_cfg;
+  PipelineConfig culled_cfg = bench_culled_config(), full_cfg;
   full_cfg.ibs.cull = false;
   for (const char* name : {"115_02.bvh", "141_09.bvh", "143_18.bvh"}) {
     auto real = test::cmu_frames(name, 12);
@@ -293,6 +301,7 @@ void summary() {
   long body_sites = 0, object_sites = 0, shell_sites = 0, sites_full = 0, valid = 0;
   std::vector<FrameFeature> feats;
   std::vector<size_t> clip_of;
+  std::vector<double> culled_vs_full;  // frame_distance(culled, full) per valid frame
   for (size_t si = 0; si < d.sets.size(); ++si) {
     Set& s = d.sets[si];
     for (const RigFrame& f : s.frames) {
@@ -306,6 +315,7 @@ void summary() {
         ++valid;
         feats.push_back(a.feature);
         clip_of.push_back(si);
+        if (b.feature.valid) culled_vs_full.push_back(frame_distance(a.feature, b.feature, FeatureConfig{}));
       }
       for (int r = 0; r < reps; ++r) {
         double c0 = cpu_now(), w0 = wall_now();
@@ -371,6 +381,16 @@ void summary() {
       }
     }
   const Spread ma = spread(dm_all), pa = spread(dp_all), mc = spread(dm_clip), pc = spread(dp_clip);
+  {
+    std::vector<double> d_all;
+    for (size_t i = 0; i < feats.size(); ++i)
+      for (size_t j = i + 1; j < feats.size(); ++j) d_all.push_back(frame_distance(feats[i], feats[j], FeatureConfig{}));
+    const Spread cf = spread(culled_vs_full), da = spread(d_all);
+    std::printf("culled vs full (cull_weight %g): frame distance d (eq. 5) max %.3g, median %.3g = %.3f%% of "
+                "the median inter-frame d %.4g (goal < 1%%)\n",
+                bench_culled_config().ibs.cull_weight, cf.max, cf.median,
+                da.median > 0 ? 100.0 * cf.max / da.median : 0.0, da.median);
+  }
   std::printf("d_multi min/median/max: all %zu pairs %.4f / %.4f / %.4f, within clips %.4f / %.4f / "
               "%.4f (paper 0..0.646)\n",
               dm_all.size(), ma.min, ma.median, ma.max, mc.min, mc.median, mc.max);

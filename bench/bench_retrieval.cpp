@@ -174,14 +174,18 @@ BENCHMARK(BM_Query)
     ->MinTime(0.5);
 
 // Index throughput: one synthetic clip generated in memory, then exactly what `bisector
-// index` does for it (frame assembly, features of all methods at the live feature rate,
-// key-frames) on one thread; the same-run baseline is the clip's own duration (real time).
-double g_index_clips_per_s = 0, g_index_realtime = 0;
+// index --rate 10` does for it (frame assembly, features of all methods at 10 frames/s, the
+// rate docs/evaluation.md indexes at, key-frames) on one thread; the same-run baseline is the
+// clip's own duration (real time).
+double g_index_clips_per_s = 0, g_index_realtime = 0, g_index_rate = 0;
 void BM_IndexClip(benchmark::State& state) {
   replay::synth::ClipSpec spec;
   spec.cls = replay::synth::InteractionClass::pick_up;
   spec.object = "box";
+  spec.variant = replay::synth::variants_for(spec.object, spec.cls).front();
   const auto session = replay::synth::generate_clip(spec);
+  const double rate = 10.0;
+  g_index_rate = rate;
   EngineCache engines(cfg());
   std::vector<std::unique_ptr<FeatureMethod>> ms;
   std::vector<const FeatureMethod*> mp;
@@ -194,7 +198,7 @@ void BM_IndexClip(benchmark::State& state) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto frames = pipeline::assemble_frames(session.samples, session.rig, cfg().live);
     for (const auto& a : session.annotations) {
-      const auto pick = select_frames(frames, a.start, a.end, cfg().live.feature_rate);
+      const auto pick = select_frames(frames, a.start, a.end, rate);
       const auto mf = compute_method_frames(mp, frames, pick, session.rig, &engine, 1);
       for (size_t m = 0; m < mp.size(); ++m)
         benchmark::DoNotOptimize(clip_keyframes(*mp[m], mf[m], frames, pick, pick.front()));
@@ -299,7 +303,7 @@ int main(int argc, char** argv) {
     std::printf(
         "index throughput: %.3f clips/s/core (all 7 methods, features at %.0f Hz) = %.3fx "
         "real time per core\n",
-        g_index_clips_per_s, cfg().live.feature_rate, g_index_realtime);
+        g_index_clips_per_s, g_index_rate, g_index_realtime);
   if (g_bytes_per_clip > 0)
     std::printf("database size: %.0f bytes per clip (multi_pfh only, %.1f key-frames per clip)\n",
                 g_bytes_per_clip, g_keyframes_per_clip);
