@@ -22,7 +22,7 @@ struct EvalOnlineArgs {
   std::string config;
   double feature_rate = 0;
   double threshold_scale = 0;
-  std::vector<double> sweep, sweep_penalty;
+  std::vector<double> sweep, sweep_penalty, sweep_wait;
   std::string object;
   bool verbose = false;
   bool explain = false;
@@ -120,6 +120,9 @@ void register_eval_online(CLI::App& app) {
                   "computed once per session and the recognizer re-run on them, one table row each");
   cmd->add_option("--sweep-penalty", a->sweep_penalty,
                   "With --sweep: also these recognizer.stretch_penalty values (rows for every pair)");
+  cmd->add_option("--sweep-wait", a->sweep_wait,
+                  "With --sweep: also these recognizer.max_wait values, s (how long a match may wait "
+                  "for a better overlapping one: latency against F1)");
   cmd->add_flag("-v,--verbose", a->verbose, "Print every event and true segment");
   cmd->add_flag("--explain", a->explain,
                 "For every true segment, the best aligned distance of each class's templates over "
@@ -199,22 +202,26 @@ void register_eval_online(CLI::App& app) {
       explain(kept, setups);
     }
     if (!a->sweep.empty()) {
-      std::cout << fmt::format("\n{:>8} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "scale", "TP",
-                               "FP", "FN", "precision", "recall", "F1", "latency");
-      std::vector<double> penalties = a->sweep_penalty;
+      std::cout << fmt::format("\n{:>8} {:>6} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "wait",
+                               "scale", "TP", "FP", "FN", "precision", "recall", "F1", "latency");
+      std::vector<double> penalties = a->sweep_penalty, waits = a->sweep_wait;
       if (penalties.empty()) penalties.push_back(cfg.recognizer.stretch_penalty);
+      if (waits.empty()) waits.push_back(cfg.recognizer.max_wait);
       for (double penalty : penalties)
-      for (double scale : a->sweep) {
-        PipelineConfig c = cfg;
-        c.recognizer.threshold_scale = scale;
-        c.recognizer.stretch_penalty = penalty;
-        recognizer::OnlineScore sc;
-        Setups setups(a->db, c);
-        for (const auto& r : kept) sc.add(recognizer::score_events(rerun(r, setups), r.truth));
-        sc.finalise();
-        std::cout << fmt::format("{:>8.5f} {:>8.3f} {:>4} {:>4} {:>4} {:>9.3f} {:>7.3f} {:>6.3f} {:>7.2f}s\n", penalty, scale, sc.tp,
-                                 sc.fp, sc.fn, sc.precision, sc.recall, sc.f1, sc.median_latency);
-      }
+        for (double wait : waits)
+          for (double scale : a->sweep) {
+            PipelineConfig c = cfg;
+            c.recognizer.threshold_scale = scale;
+            c.recognizer.stretch_penalty = penalty;
+            c.recognizer.max_wait = wait;
+            recognizer::OnlineScore sc;
+            Setups setups(a->db, c);
+            for (const auto& r : kept) sc.add(recognizer::score_events(rerun(r, setups), r.truth));
+            sc.finalise();
+            std::cout << fmt::format("{:>8.5f} {:>6.2f} {:>8.3f} {:>4} {:>4} {:>4} {:>9.3f} {:>7.3f} {:>6.3f} {:>7.2f}s\n",
+                                     penalty, wait, scale, sc.tp, sc.fp, sc.fn, sc.precision, sc.recall, sc.f1,
+                                     sc.median_latency);
+          }
     }
     if (!a->out.empty()) {
       std::ofstream j(fs::path(a->out) / "summary.json");

@@ -3,6 +3,8 @@
 
 #include <bisector/recognizer/keyframes.h>
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -169,10 +171,14 @@ std::map<std::string, double> class_thresholds(const std::vector<Template>& temp
     if (within.empty()) continue;
     // Between the spread of the class (its clips' nearest same-class distances, the `q`
     // quantile) and the nearest other-class distances (their 1 - q quantile): the geometric
-    // mean of the two when they are apart, else the class's own spread.
+    // mean of the two when they are apart.
     const double w = quantile(within, q);
     const double b = between.empty() ? kInf : quantile(between, 1.0 - q);
-    out[label] = (std::isfinite(b) && b > w ? std::sqrt(w * b) : w) * scale;
+    // When they overlap (the class's spread reaches past other classes' nearest clips), the
+    // other classes' distance: beyond it a match is as likely another class.
+    out[label] = (std::isfinite(b) ? (b > w ? std::sqrt(w * b) : b) : w) * scale;
+    spdlog::debug("threshold {}: {} clips, nearest same-class q{:.2f} {:.5f}, other-class q{:.2f} {:.5f} -> {:.5f}",
+                  label, clips.size(), q, w, 1.0 - q, b, out[label]);
   }
   return out;
 }

@@ -10,7 +10,7 @@
 namespace bisector::recognizer {
 namespace {
 // Names the threshold rule (class_thresholds): stored thresholds made by another are recomputed.
-constexpr const char* kThresholdRule = "aligned-within-between-gm-q0.9";
+constexpr const char* kThresholdRule = "aligned-within-between-gm-or-between-q0.9";
 }  // namespace
 
 RecognizerOptions recognizer_options(const PipelineConfig& cfg) {

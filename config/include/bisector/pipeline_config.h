@@ -42,7 +42,7 @@ struct DtwConfig {
 };
 
 struct RecognizerConfig {
-  double threshold_scale = 0.5;    ///< multiplies each class's threshold from the database
+  double threshold_scale = 0.7;    ///< multiplies each class's threshold from the database
   double override_threshold = 0.0; ///< > 0: one threshold for every class, ignoring the database
   double min_duration = 0.3;       ///< s, shorter matches are not emitted
   double min_stretch = 0.5;        ///< stream gap / clip gap between key-frames, at least
