@@ -52,6 +52,10 @@ struct RecordArgs {
 };
 
 void run_record(const RecordArgs& a) {
+  // First, before anything slow (reading a replay, opening a device, writing the header): a
+  // Ctrl-C at any moment from here on ends in a closed, readable file, never in the default
+  // action killing the program half-way.
+  InterruptGuard guard;
   auto opened = replay::open_source(a.source);
   if (!opened.ok()) throw BisectorError(opened.error());
   std::unique_ptr<drivers::Source> src = std::move(opened.value());
@@ -78,7 +82,6 @@ void run_record(const RecordArgs& a) {
   meta.extra["recorded_from"] = src->describe();
 
   replay::SessionWriter writer(a.output, meta, rig);
-  InterruptGuard guard;
   spdlog::info("recording {} to {}{}", src->describe(), a.output,
                a.seconds > 0 ? fmt::format(" for {} s", a.seconds) : std::string());
   drivers::SampleBatch batch;

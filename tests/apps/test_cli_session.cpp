@@ -17,33 +17,18 @@
 #include <sstream>
 #include <thread>
 
+#include "cli_run.h"
+
 using namespace bisector;
 using namespace bisector::replay;
 
+using test::Run;
+using test::run;
+using test::slurp;
+
 namespace {
 
-std::string tmp(const std::string& name) {
-  std::filesystem::create_directories(BISECTOR_TEST_TMP);
-  return std::string(BISECTOR_TEST_TMP) + "/cli_session_" + name;
-}
-
-struct Run {
-  int code = -1;
-  std::string out;  // stdout and stderr
-};
-
-Run run(const std::string& args) {
-  const std::string cmd = std::string(BISECTOR_BINARY) + " " + args + " 2>&1";
-  Run r;
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::array<char, 4096> buf{};
-  size_t n = 0;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+std::string tmp(const std::string& name) { return test::tmp_path("cli_session_", name); }
 
 // 2 s of 16 sensors at 240 Hz from host time 10 s, frames numbered from 1000.
 std::string make_session_file(const std::string& name) {
@@ -81,11 +66,6 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
     _exit(127);
   }
   return pid;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  return {std::istreambuf_iterator<char>(f), {}};
 }
 
 }  // namespace
@@ -225,11 +205,22 @@ TEST_CASE("bisector record stops cleanly on SIGINT and survives SIGKILL") {
     const pid_t pid =
         spawn({"record", "--source", "replay:" + in + "?factor=1&loop=1", "-o", out}, log);
     REQUIRE(pid > 0);
-    // Wait (on a loaded machine, as long as it takes) until at least one chunk is in the
-    // file: the signal handler is installed by then, and there is data to check.
-    std::error_code ec;
-    for (int i = 0; i < 300 && std::filesystem::file_size(out, ec) < 40000; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    // Wait (on a loaded machine, as long as it takes) until the header and at least one
+    // chunk are in the file: the recorder is running, its signal handler installed, and there
+    // is data to check. file_size() reports a missing file as (uintmax_t)-1 through `ec`: that
+    // is "not yet", not "big enough" (the wait used to end at once, and a slow start under
+    // the sanitizers got the SIGINT before the handler existed).
+    auto recorded_bytes = [&] {
+      std::error_code ec;
+      const auto n = std::filesystem::file_size(out, ec);
+      return ec ? uintmax_t(0) : n;
+    };
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (recorded_bytes() < 40000 && std::chrono::steady_clock::now() < deadline &&
+           waitpid(pid, nullptr, WNOHANG) == 0)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    INFO(slurp(log));
+    REQUIRE(recorded_bytes() >= 40000);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     REQUIRE(kill(pid, sig) == 0);
     int status = 0;
@@ -240,14 +231,22 @@ TEST_CASE("bisector record stops cleanly on SIGINT and survives SIGKILL") {
     REQUIRE(s.size() % 16 == 0);  // whole frames: chunks cut on frame boundaries
     for (size_t i = 1; i < s.size(); ++i) REQUIRE(s[i].host_time >= s[i - 1].host_time);
     if (sig == SIGINT) {
-      INFO(slurp(log));
+      const std::string said = slurp(log);
+      INFO(said);
       REQUIRE(WIFEXITED(status));
       CHECK(WEXITSTATUS(status) == 0);
       CHECK_FALSE(rs->damage);
-      CHECK_FALSE(s.empty());
-      CHECK_THAT(slurp(log), Catch::Contains("(interrupted)"));
+      CHECK(s.size() > 16 * 24);  // more than a chunk: the wait saw two in the file
+      CHECK_THAT(said, Catch::Contains("(interrupted)"));
+      // Every sample the recorder took before the stop is in the file.
+      const auto at = said.find("recorded ");
+      REQUIRE(at != std::string::npos);
+      CHECK(std::stoull(said.substr(at + 9)) == s.size());
+      CHECK_THAT(
+          said, Catch::Contains("(" + std::to_string(std::filesystem::file_size(out)) + " bytes)"));
     } else {
       REQUIRE(WIFSIGNALED(status));
+      CHECK(s.size() > 16 * 24);  // the chunks written before the kill survive it
       // All but at most the last chunk: the file's end is no more than one record away.
       if (rs->damage)
         CHECK(std::filesystem::file_size(out) - rs->damage->offset <= 12 + 4 + 88 * 16 * 25);
