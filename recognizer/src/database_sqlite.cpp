@@ -14,6 +14,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -211,6 +212,44 @@ Result<Database> Database::open(const std::string& path) {
     if (auto st = tx.commit(); !st.ok()) return st.error();
     version = kSchemaVersion;
   }
+  impl->version = version;
+  return Database(std::move(impl));
+}
+
+Result<Database> Database::open_read_only(const std::string& path) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  if (sqlite3_open_v2(path.c_str(), &impl->db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK)
+    return impl->err("cannot open the database");
+  sqlite3_busy_timeout(impl->db, 10000);
+  int version = 0;
+  {
+    // The first read is where a file that only looks like SQLite fails ("file is not a
+    // database", "database disk image is malformed").
+    Stmt s(impl->db, "PRAGMA user_version");
+    if (!s.ok() || s.step() != SQLITE_ROW)
+      return Error{
+          std::string("not a usable SQLite database: ") + sqlite3_errmsg(impl->db), path, {}, {}};
+    version = static_cast<int>(s.i64(0));
+  }
+  if (version == 0) {
+    Stmt s(impl->db, "SELECT COUNT(*) FROM sqlite_master WHERE type='table' AND name='clips'");
+    const bool ours = s.ok() && s.step() == SQLITE_ROW && s.i64(0) > 0;
+    return Error{ours ? "database without a schema version (damaged?)"
+                      : "an SQLite database, but not an interaction database (no bisector "
+                        "schema; `bisector index SESSIONS -o FILE` makes one)",
+                 path,
+                 {},
+                 {}};
+  }
+  if (version != kSchemaVersion)
+    return Error{"database schema version " + std::to_string(version) + " is " +
+                     (version > kSchemaVersion ? "newer" : "older") + " than this program's (" +
+                     std::to_string(kSchemaVersion) + ")" +
+                     (version < kSchemaVersion ? "; `bisector db info --db FILE` migrates it" : ""),
+                 path,
+                 {},
+                 {}};
   impl->version = version;
   return Database(std::move(impl));
 }
@@ -526,9 +565,59 @@ Result<DatabaseInfo> Database::info() {
     Stmt s(impl_->db, "SELECT COUNT(*) FROM interaction_log");
     if (s.step() == SQLITE_ROW) out.log_entries = static_cast<int>(s.i64(0));
   }
-  auto t = class_thresholds();
-  if (!t.ok()) return t.error();
-  out.thresholds = *t;
+  {
+    Stmt s(impl_->db, "SELECT label, object, COUNT(*) FROM clips GROUP BY label, object");
+    while (s.step() == SQLITE_ROW) {
+      out.clips_by_object[s.text(0)][s.text(1)] = static_cast<int>(s.i64(2));
+      out.clip_count += static_cast<int>(s.i64(2));
+    }
+    if (s.rc() != SQLITE_DONE) return impl_->err("cannot count clips per object");
+  }
+  {
+    // Key-frame counts from the stored times (8 bytes each), without decoding any feature.
+    Stmt s(impl_->db,
+           "SELECT k.method, k.method_version, k.method_params, COUNT(*), "
+           "SUM(length(k.keyframe_times) / 8), MIN(length(k.keyframe_times) / 8), "
+           "MAX(length(k.keyframe_times) / 8), SUM(k.frames), SUM(c.end_time - c.start_time) "
+           "FROM clip_keyframes k JOIN clips c ON c.id = k.clip_id "
+           "GROUP BY k.method, k.method_version, k.method_params");
+    while (s.step() == SQLITE_ROW) {
+      MethodSummary& m = out.methods[s.text(0)];
+      const int kmin = static_cast<int>(s.i64(5)), kmax = static_cast<int>(s.i64(6));
+      m.min_keyframes = m.clips == 0 ? kmin : std::min(m.min_keyframes, kmin);
+      m.max_keyframes = std::max(m.max_keyframes, kmax);
+      m.clips += static_cast<int>(s.i64(3));
+      m.keyframes += s.i64(4);
+      m.frames += s.i64(7);
+      m.seconds += s.f64(8);
+      m.versions.push_back(static_cast<int>(s.i64(1)));
+      m.params.push_back(s.text(2));
+    }
+    if (s.rc() != SQLITE_DONE) return impl_->err("cannot summarise key-frames");
+  }
+  {
+    Stmt s(impl_->db, "SELECT key, value FROM meta ORDER BY key");
+    while (s.step() == SQLITE_ROW) {
+      const std::string key = s.text(0), value = s.text(1);
+      const double v = std::strtod(value.c_str(), nullptr);
+      if (key.rfind("threshold.", 0) == 0) {
+        out.thresholds[key.substr(10)] = v;
+      } else if (key.rfind("threshold@", 0) == 0 && key.find('.', 10) != std::string::npos) {
+        // "threshold@<object>.<class>": the class is after the last dot (objects have none).
+        const size_t dot = key.rfind('.');
+        out.object_thresholds[key.substr(10, dot - 10)][key.substr(dot + 1)] = v;
+      } else if (key.rfind("index.", 0) == 0 && key.size() > 19 &&
+                 key.compare(key.size() - 13, 13, ".feature_rate") == 0) {
+        out.methods[key.substr(6, key.size() - 19)].feature_rate = v;
+      } else if (key != "schema_version") {
+        out.meta[key] = value;
+      }
+    }
+    if (s.rc() != SQLITE_DONE) return impl_->err("cannot read meta");
+  }
+  // A rate recorded for a method whose clips are all gone says nothing about the database.
+  for (auto it = out.methods.begin(); it != out.methods.end();)
+    it = it->second.clips == 0 ? out.methods.erase(it) : std::next(it);
   return out;
 }
 

@@ -78,12 +78,33 @@ struct LoggedInteraction {
   std::optional<int64_t> promoted_clip;
 };
 
+/// One feature method's key-frames over the whole database.
+struct MethodSummary {
+  int clips = 0;
+  int64_t keyframes = 0;
+  int min_keyframes = 0, max_keyframes = 0;
+  int64_t frames = 0;               ///< frames the key-frame selections looked at
+  double seconds = 0.0;             ///< summed durations (end - start) of those clips
+  std::vector<int> versions;        ///< distinct method versions stored
+  std::vector<std::string> params;  ///< distinct parameter strings stored
+  /// Hz at which `bisector index` gave frames to the method (meta
+  /// "index.<method>.feature_rate"; 0 = every frame); empty if not recorded.
+  std::optional<double> feature_rate;
+};
+
 struct DatabaseInfo {
   int schema_version = 0;
   std::map<std::string, std::map<std::string, int>> clips;  ///< method -> label -> count
   int sessions_indexed = 0, sessions_failed = 0;
   int log_entries = 0;
-  std::map<std::string, double> thresholds;
+  std::map<std::string, double> thresholds;  ///< label -> value, for all clips
+  int clip_count = 0;                        ///< clips, each once whatever its methods
+  std::map<std::string, std::map<std::string, int>> clips_by_object;  ///< label -> object -> count
+  std::map<std::string, MethodSummary> methods;
+  /// object -> label -> value, for the thresholds of one object's clips
+  std::map<std::string, std::map<std::string, double>> object_thresholds;
+  /// The other meta entries (what the thresholds were made from, ...), schema_version aside.
+  std::map<std::string, std::string> meta;
 };
 
 /// Opens or creates a database, migrating older schemas. All member functions report
@@ -92,6 +113,10 @@ struct DatabaseInfo {
 class Database {
  public:
   static Result<Database> open(const std::string& path);
+  /// Opens an existing database without writing to it (no migration, journal mode left
+  /// alone): for describing a file. An SQLite file without bisector's schema, or with an
+  /// older or newer one, is an Error naming the file.
+  static Result<Database> open_read_only(const std::string& path);
   Database(Database&&) noexcept;
   Database& operator=(Database&&) noexcept;
   ~Database();
