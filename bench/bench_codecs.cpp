@@ -1,5 +1,6 @@
 // Codec decode throughput as a multiple of the live data rate (16 sensors at 240 Hz): the
-// Polhemus byte codec, the CAN hub codec, and candump log parsing + decoding. Each benchmark
+// Polhemus byte codec, the CAN hub codec, candump line parsing + decoding, and the same read
+// from a log file through CandumpReader (what `candump:FILE` does). Each benchmark
 // reports x_realtime = seconds of live data decoded per second of CPU; the summary line also
 // gives the ratio to a memcpy of the same bytes measured in this run. Goal: > 1000x.
 #include <bisector/drivers/canhub/candump.h>
@@ -12,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <map>
 
 using namespace bisector;
@@ -72,6 +74,38 @@ const std::vector<std::string>& candump_lines() {
     return out;
   }();
   return v;
+}
+
+// The lines above as a log file (in the temp directory; main removes it).
+const std::string& candump_file() {
+  static const std::string path = [] {
+    const std::string p =
+        (std::filesystem::temp_directory_path() / "bisector_bench_codecs.log").string();
+    std::FILE* f = std::fopen(p.c_str(), "wb");
+    for (const auto& l : candump_lines()) {
+      std::fwrite(l.data(), 1, l.size(), f);
+      std::fputc('\n', f);
+    }
+    std::fclose(f);
+    return p;
+  }();
+  return path;
+}
+
+// Reads and decodes the whole log file; false if a line fails to parse.
+bool decode_candump_file(SampleBatch& out) {
+  auto rd = canhub::CandumpReader::open(candump_file());
+  if (!rd) return false;
+  canhub::HubCodec c;
+  out.clear();
+  for (;;) {
+    auto r = (*rd)->next();
+    if (!r) return false;
+    if (!*r) break;
+    c.feed((*r)->frame, (*r)->time(), out);
+  }
+  c.flush(out);
+  return true;
 }
 
 std::map<std::string, double> g_ratio;  // name -> x_realtime, for the summary
@@ -147,10 +181,20 @@ void BM_candump_parse_decode(benchmark::State& st) {
   report(st, "candump");
 }
 
+void BM_candump_file_decode(benchmark::State& st) {
+  SampleBatch out;
+  for (auto _ : st) {
+    if (!decode_candump_file(out)) st.SkipWithError("the log did not parse");
+    benchmark::DoNotOptimize(out.samples.data());
+  }
+  report(st, "candump-file");
+}
+
 BENCHMARK(BM_memcpy_baseline)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_polhemus_decode)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_canhub_decode)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_candump_parse_decode)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_candump_file_decode)->Unit(benchmark::kMillisecond);
 
 // Times one decode of the 10 s fixture directly, for the summary line.
 template <typename F>
@@ -194,11 +238,13 @@ int main(int argc, char** argv) {
       c.feed(r->frame, r->time(), out);
     }
   });
+  const double t_file = seconds_of([&] { decode_candump_file(out); });
   std::printf(
       "summary: decode throughput vs live rate (16 sensors x 240 Hz): polhemus %.0fx, "
-      "canhub %.0fx, candump %.0fx real time (goal > 1000x); polhemus decode is %.1fx "
-      "slower than a memcpy of its bytes in this run\n",
-      kSeconds / t_pol, kSeconds / t_hub, kSeconds / t_dump, t_pol / t_copy);
+      "canhub %.0fx, candump %.0fx (from a file %.0fx) real time (goal > 1000x); polhemus "
+      "decode is %.1fx slower than a memcpy of its bytes in this run\n",
+      kSeconds / t_pol, kSeconds / t_hub, kSeconds / t_dump, kSeconds / t_file, t_pol / t_copy);
+  std::filesystem::remove(candump_file());
   benchmark::Shutdown();
   return 0;
 }

@@ -5,7 +5,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 using namespace bisector;
@@ -157,4 +159,74 @@ TEST_CASE("candump lines parse and format like can-utils") {
         "(1.000000) can0 080#000000000000000000", "1.000000 can0 080#00", "(1.000000) can0 080#zz",
         "(1.000000) can0 080#00 junk", "(1.000000) averyveryverylongname 080#00"})
     CHECK_FALSE(parse_candump_line(bad, "x", 1).ok());
+}
+
+TEST_CASE("candump reader cuts lines across its read buffer and names the line of an error") {
+  const std::string dir = BISECTOR_TEST_TMP;
+  std::filesystem::create_directories(dir);
+  // ~140 kB: several refills of the 64 KiB buffer, so lines straddle its edges.
+  std::vector<CandumpRecord> written;
+  std::string text = "# a comment\n\n";
+  for (int k = 0; k < 3000; ++k) {
+    CandumpRecord r;
+    r.seconds = 1700000000 + k / 1000;
+    r.nanos = uint32_t(k % 1000) * 1000000u;
+    r.iface = k % 2 ? "can0" : "vcan12";
+    r.frame.id = 0x180 + uint32_t(k % 16);
+    r.frame.dlc = uint8_t(k % 9);
+    for (int i = 0; i < r.frame.dlc; ++i) r.frame.data[size_t(i)] = uint8_t(k * 31 + i);
+    written.push_back(r);
+    text += format_candump_line(r) + (k % 3 == 0 ? "\r\n" : "\n");
+  }
+  text.pop_back();  // the last line ends without a newline
+  if (text.back() == '\r') text.pop_back();
+  const std::string good = dir + "/reader_good.log";
+  std::ofstream(good, std::ios::binary) << text;
+  auto rd = CandumpReader::open(good);
+  REQUIRE(rd.ok());
+  size_t n = 0;
+  for (;;) {
+    auto rec = (*rd)->next();
+    REQUIRE(rec.ok());
+    if (!*rec) break;
+    REQUIRE(n < written.size());
+    CHECK(**rec == written[n]);
+    ++n;
+  }
+  CHECK(n == written.size());
+  CHECK((*rd)->line() == written.size() + 2);
+  CHECK_FALSE((*rd)->next().value().has_value());  // stays at the end
+
+  // A bad line deep in the file: the error names the file and its line.
+  std::string bad_text = text;
+  const size_t at = bad_text.find('\n', bad_text.size() / 2) + 1;  // start of some line
+  const size_t line_no =
+      size_t(std::count(bad_text.begin(), bad_text.begin() + long(at), '\n')) + 1;
+  bad_text.insert(at, "(1.000000) can0 080#0g\n");
+  const std::string bad = dir + "/reader_bad.log";
+  std::ofstream(bad, std::ios::binary) << bad_text;
+  auto rb = CandumpReader::open(bad);
+  REQUIRE(rb.ok());
+  for (size_t i = 0;; ++i) {
+    auto rec = (*rb)->next();
+    if (!rec.ok()) {
+      CHECK(rec.error().to_string() ==
+            bad + ": line " + std::to_string(line_no) + ": bad hex digit in data");
+      CHECK(i == line_no - 3);  // two lines of comment and blank before the records
+      break;
+    }
+    REQUIRE(rec->has_value());
+  }
+
+  // A line longer than 4096 bytes is an error, not a hang or a huge allocation.
+  const std::string longer = dir + "/reader_long.log";
+  std::ofstream(longer, std::ios::binary)
+      << format_candump_line(written[0]) << "\n(1.000000) can0 080#" << std::string(5000, '0')
+      << "\n";
+  auto rl = CandumpReader::open(longer);
+  REQUIRE(rl.ok());
+  REQUIRE((*rl)->next().ok());
+  auto too_long = (*rl)->next();
+  REQUIRE_FALSE(too_long.ok());
+  CHECK(too_long.error().to_string() == longer + ": line 2: line longer than 4096 bytes");
 }

@@ -2,6 +2,7 @@
 // sprint_canframe) and canplayer's timestamp rule.
 #include <bisector/drivers/canhub/candump.h>
 
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -13,12 +14,18 @@ namespace {
 constexpr uint32_t kErrFlag = 0x20000000u;  // CAN_ERR_FLAG
 constexpr uint32_t kErrMask = 0x1fffffffu;
 
-int hexval(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
+// Hex digit values by table, -1 for anything else: the digits of CAN data are random, and a
+// chain of range tests mispredicts on about every other one (most of the parse time).
+constexpr std::array<int8_t, 256> kHex = [] {
+  std::array<int8_t, 256> t{};
+  for (auto& v : t) v = -1;
+  for (int c = '0'; c <= '9'; ++c) t[c] = static_cast<int8_t>(c - '0');
+  for (int c = 'a'; c <= 'f'; ++c) t[c] = static_cast<int8_t>(c - 'a' + 10);
+  for (int c = 'A'; c <= 'F'; ++c) t[c] = static_cast<int8_t>(c - 'A' + 10);
+  return t;
+}();
+
+int hexval(char c) { return kHex[static_cast<unsigned char>(c)]; }
 
 Error err(const std::string& where, uint64_t line, std::string msg) {
   return Error{std::move(msg), where, std::nullopt, line};
@@ -31,54 +38,51 @@ Result<CandumpRecord> parse_candump_line(std::string_view line, const std::strin
   while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t'))
     line.remove_suffix(1);
   CandumpRecord r;
-  size_t i = 0;
-  if (i >= line.size() || line[i] != '(')
-    return err(where, line_no, "expected '(' opening the timestamp");
-  ++i;
-  const size_t sec_start = i;
+  const char* p = line.data();
+  const char* const end = p + line.size();
+  if (p == end || *p != '(') return err(where, line_no, "expected '(' opening the timestamp");
+  ++p;
+  const char* const sec_start = p;
   int64_t sec = 0;
-  while (i < line.size() && line[i] >= '0' && line[i] <= '9') {
-    if (i - sec_start >= 18) return err(where, line_no, "timestamp seconds too long");
-    sec = sec * 10 + (line[i] - '0');
-    ++i;
+  for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p) {
+    if (p - sec_start >= 18) return err(where, line_no, "timestamp seconds too long");
+    sec = sec * 10 + (*p - '0');
   }
-  if (i == sec_start || i >= line.size() || line[i] != '.')
+  if (p == sec_start || p == end || *p != '.')
     return err(where, line_no, "timestamp must be (SECONDS.FRACTION)");
-  ++i;
-  const size_t frac_start = i;
+  ++p;
+  const char* const frac_start = p;
   uint64_t frac = 0;
-  while (i < line.size() && line[i] >= '0' && line[i] <= '9') {
-    if (i - frac_start < 10) frac = frac * 10 + (line[i] - '0');
-    ++i;
-  }
-  const size_t digits = i - frac_start;
+  for (; p < end && static_cast<unsigned>(*p - '0') < 10; ++p)
+    if (p - frac_start < 10) frac = frac * 10 + static_cast<unsigned>(*p - '0');
+  const auto digits = static_cast<size_t>(p - frac_start);
   if (digits != 6 && digits != 9)
     return err(where, line_no,
                "timestamp has " + std::to_string(digits) +
                    " fractional digits; canplayer accepts exactly 6 or 9");
   r.seconds = sec;
   r.nanos = static_cast<uint32_t>(digits == 6 ? frac * 1000 : frac);
-  if (i >= line.size() || line[i] != ')')
-    return err(where, line_no, "expected ')' after timestamp");
-  ++i;
-  if (i >= line.size() || line[i] != ' ')
-    return err(where, line_no, "expected ' ' after timestamp");
-  while (i < line.size() && line[i] == ' ') ++i;
-  const size_t if_start = i;
-  while (i < line.size() && line[i] != ' ') ++i;
-  if (i == if_start) return err(where, line_no, "missing interface name");
+  if (p == end || *p != ')') return err(where, line_no, "expected ')' after timestamp");
+  ++p;
+  if (p == end || *p != ' ') return err(where, line_no, "expected ' ' after timestamp");
+  while (p < end && *p == ' ') ++p;
+  const char* const if_start = p;
+  bool if_bad = false;
+  for (; p < end && *p != ' '; ++p) {
+    const auto c = static_cast<unsigned char>(*p);
+    if_bad |= c < 0x20 || c >= 0x7f;
+  }
+  if (p == if_start) return err(where, line_no, "missing interface name");
   // Linux interface names: at most 15 printable characters (IFNAMSIZ - 1).
-  if (i - if_start > 15) return err(where, line_no, "interface name longer than 15 characters");
-  for (size_t k = if_start; k < i; ++k)
-    if (static_cast<unsigned char>(line[k]) <= 0x20 || static_cast<unsigned char>(line[k]) >= 0x7f)
-      return err(where, line_no, "interface name has a control or non-ASCII character");
-  r.iface = std::string(line.substr(if_start, i - if_start));
-  while (i < line.size() && line[i] == ' ') ++i;
-  const size_t fr_start = i;
-  while (i < line.size() && line[i] != ' ') ++i;
-  const std::string_view fr = line.substr(fr_start, i - fr_start);
-  while (i < line.size() && line[i] == ' ') ++i;
-  const std::string_view rest = line.substr(i);
+  if (p - if_start > 15) return err(where, line_no, "interface name longer than 15 characters");
+  if (if_bad) return err(where, line_no, "interface name has a control or non-ASCII character");
+  r.iface.assign(if_start, static_cast<size_t>(p - if_start));
+  while (p < end && *p == ' ') ++p;
+  const char* const fr_start = p;
+  while (p < end && *p != ' ') ++p;
+  const std::string_view fr(fr_start, static_cast<size_t>(p - fr_start));
+  while (p < end && *p == ' ') ++p;
+  const std::string_view rest(p, static_cast<size_t>(end - p));
   if (!rest.empty() && rest != "R" && rest != "T")
     return err(where, line_no, "unexpected text after the frame: '" + std::string(rest) + "'");
   if (fr.empty()) return err(where, line_no, "missing frame");
@@ -88,11 +92,13 @@ Result<CandumpRecord> parse_candump_line(std::string_view line, const std::strin
   if (hash != 3 && hash != 8)
     return err(where, line_no, "CAN id must have 3 (standard) or 8 (extended) hex digits");
   uint32_t id = 0;
+  int bad = 0;
   for (size_t k = 0; k < hash; ++k) {
     const int v = hexval(fr[k]);
-    if (v < 0) return err(where, line_no, "bad hex digit in CAN id");
-    id = id << 4 | static_cast<uint32_t>(v);
+    bad |= v;
+    id = id << 4 | static_cast<uint32_t>(v & 0xf);
   }
+  if (bad < 0) return err(where, line_no, "bad hex digit in CAN id");
   CanFrame& f = r.frame;
   if (hash == 3) {
     if (id > 0x7ff) return err(where, line_no, "11-bit CAN id out of range");
@@ -105,7 +111,7 @@ Result<CandumpRecord> parse_candump_line(std::string_view line, const std::strin
     f.extended = true;
     f.id = id;
   }
-  std::string_view data = fr.substr(hash + 1);
+  const std::string_view data = fr.substr(hash + 1);
   if (!data.empty() && data[0] == '#')
     return err(where, line_no, "CAN FD frame ('##'): the hub protocol is classic CAN");
   if (!data.empty() && (data[0] == 'R' || data[0] == 'r')) {
@@ -125,7 +131,7 @@ Result<CandumpRecord> parse_candump_line(std::string_view line, const std::strin
     }
     if (k + 1 >= data.size()) return err(where, line_no, "odd number of hex digits in data");
     const int hi = hexval(data[k]), lo = hexval(data[k + 1]);
-    if (hi < 0 || lo < 0) return err(where, line_no, "bad hex digit in data");
+    if ((hi | lo) < 0) return err(where, line_no, "bad hex digit in data");
     if (n >= 8) return err(where, line_no, "more than 8 data bytes in a classic CAN frame");
     f.data[n++] = static_cast<uint8_t>(hi << 4 | lo);
     k += 2;
@@ -174,26 +180,43 @@ CandumpReader::~CandumpReader() {
 }
 
 Result<std::optional<CandumpRecord>> CandumpReader::next() {
+  // Lines are cut from a block buffer (a character at a time through stdio was most of the
+  // time of reading a log); the buffer always has room for the longest line allowed.
+  constexpr size_t kMaxLine = 4096;
+  if (in_.empty()) in_.resize(64 * 1024);
   for (;;) {
-    buf_.clear();
-    int c;
-    bool any = false;
-    while ((c = std::fgetc(f_)) != EOF) {
-      any = true;
-      if (c == '\n') break;
-      if (buf_.size() > 4096) return err(path_, line_ + 1, "line longer than 4096 bytes");
-      buf_.push_back(static_cast<char>(c));
-    }
-    if (!any) {
-      if (std::ferror(f_))
-        return err(path_, line_, std::string("read error: ") + std::strerror(errno));
+    const char* b = in_.data() + pos_;
+    const auto* nl = static_cast<const char*>(std::memchr(b, '\n', end_ - pos_));
+    std::string_view text;
+    if (nl != nullptr) {
+      text = std::string_view(b, static_cast<size_t>(nl - b));
+      pos_ += text.size() + 1;
+    } else if (end_ - pos_ > kMaxLine) {
+      return err(path_, line_ + 1, "line longer than 4096 bytes");
+    } else if (!eof_) {
+      std::memmove(in_.data(), b, end_ - pos_);
+      end_ -= pos_;
+      pos_ = 0;
+      const size_t n = std::fread(in_.data() + end_, 1, in_.size() - end_, f_);
+      end_ += n;
+      if (n == 0) {
+        if (std::ferror(f_))
+          return err(path_, line_ + 1, std::string("read error: ") + std::strerror(errno));
+        eof_ = true;
+      }
+      continue;
+    } else if (pos_ == end_) {
       return std::optional<CandumpRecord>{};
+    } else {
+      text = std::string_view(b, end_ - pos_);  // the last line has no newline
+      pos_ = end_;
     }
+    if (text.size() > kMaxLine) return err(path_, line_ + 1, "line longer than 4096 bytes");
     ++line_;
     size_t k = 0;
-    while (k < buf_.size() && (buf_[k] == ' ' || buf_[k] == '\t' || buf_[k] == '\r')) ++k;
-    if (k == buf_.size() || buf_[k] == '#') continue;
-    auto r = parse_candump_line(buf_, path_, line_);
+    while (k < text.size() && (text[k] == ' ' || text[k] == '\t' || text[k] == '\r')) ++k;
+    if (k == text.size() || text[k] == '#') continue;
+    auto r = parse_candump_line(text, path_, line_);
     if (!r) return r.error();
     return std::optional<CandumpRecord>(std::move(*r));
   }

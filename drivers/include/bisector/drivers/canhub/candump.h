@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace bisector::drivers::canhub {
 
@@ -49,7 +50,9 @@ class CandumpReader {
   std::FILE* f_ = nullptr;
   std::string path_;
   uint64_t line_ = 0;
-  std::string buf_;
+  std::vector<char> in_;  ///< block buffer; unread bytes are [pos_, end_)
+  size_t pos_ = 0, end_ = 0;
+  bool eof_ = false;
 };
 
 /// Writes a log that canplayer accepts. Throws BisectorError if the file cannot be created.
