@@ -1,6 +1,8 @@
-// `bisector record --source SPEC -o FILE [--seconds N]`: records any source to a session
-// file until the source ends, N seconds of data are in, or Ctrl-C; the file is closed
-// cleanly in every case (and a crash loses at most the last 0.1 s chunk).
+// `bisector record --source SPEC -o FILE [--seconds N] [--candump LOG]`: records any source
+// to a session file until the source ends, N seconds of data are in, or Ctrl-C; the file is
+// closed cleanly in every case (and a crash loses at most the last 0.1 s chunk). From a CAN
+// source, --candump also keeps every raw frame in a log that canplayer accepts.
+#include <bisector/drivers/open.h>
 #include <bisector/replay/replay_source.h>
 #include <bisector/replay/session.h>
 #include <bisector/replay/sources.h>
@@ -49,10 +51,18 @@ struct RecordArgs {
   double seconds = 0.0;
   std::string rig_path;
   std::string subject, object, notes;
+  std::string candump;
 };
 
 void run_record(const RecordArgs& a) {
-  auto opened = replay::open_source(a.source);
+  std::string spec = a.source;
+  if (!a.candump.empty()) {
+    // The CAN sources write the log themselves, frame by frame as they read it.
+    auto with_log = drivers::with_candump_log(spec, a.candump);
+    if (!with_log.ok()) throw BisectorError(with_log.error());
+    spec = *with_log;
+  }
+  auto opened = replay::open_source(spec);
   if (!opened.ok()) throw BisectorError(opened.error());
   std::unique_ptr<drivers::Source> src = std::move(opened.value());
 
@@ -120,6 +130,10 @@ void run_record(const RecordArgs& a) {
               have_first ? last - first : 0.0, a.output.c_str(),
               (unsigned long long)writer.bytes_written(),
               g_interrupted.load() ? " (interrupted)" : "");
+  if (!a.candump.empty()) {
+    src.reset();  // closes the log
+    std::printf("wrote the CAN frames read to %s (candump -l format)\n", a.candump.c_str());
+  }
 }
 
 }  // namespace
@@ -144,6 +158,10 @@ void register_record(CLI::App& app) {
   cmd->add_option("--subject", a->subject, "Subject name stored in the header");
   cmd->add_option("--object", a->object, "Object name stored in the header");
   cmd->add_option("--notes", a->notes, "Free-text notes stored in the header");
+  cmd->add_option("--candump", a->candump,
+                  "CAN sources (can:IFACE, candump:FILE): also write every frame read to this "
+                  "log in candump -l format, which canplayer plays back (it may hold a few "
+                  "frames past --seconds)");
   cmd->callback([a] { run_record(*a); });
 }
 

@@ -21,6 +21,7 @@ void register_query(CLI::App& app);
 void register_eval(CLI::App& app);
 void register_db(CLI::App& app);
 void register_calibrate(CLI::App& app);
+void register_emulate(CLI::App& app);
 void register_eval_online(CLI::App& app);
 
 /// Subcommand callbacks may throw: BisectorError and std::exception end the program with

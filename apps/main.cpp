@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   register_synth(app);
   register_render(app);
   register_calibrate(app);
+  register_emulate(app);
   register_ibs(app);
   // @@register-table@@
   try {

@@ -144,13 +144,22 @@ Result<std::unique_ptr<Source>> open_candump(const std::string& path, OfflineOpt
   auto r = canhub::CandumpReader::open(path);
   if (!r) return r.error();
   auto reader = std::shared_ptr<canhub::CandumpReader>(std::move(*r));
+  std::shared_ptr<canhub::CandumpWriter> copy;
+  if (!o.candump_path.empty()) {
+    try {
+      copy = std::make_shared<canhub::CandumpWriter>(o.candump_path);
+    } catch (const BisectorError& e) {
+      return e.error();
+    }
+  }
   auto codec = std::make_shared<canhub::HubCodec>();
   auto t0 = std::make_shared<double>(NAN);
-  auto pump = [reader, codec, t0](SampleBatch& out) {
+  auto pump = [reader, copy, codec, t0](SampleBatch& out) {
     for (int i = 0; i < 512; ++i) {
       auto rec = reader->next();
       if (!rec || !*rec) {
         codec->flush(out);
+        if (copy) copy->close();
         if (!rec) {
           spdlog::error("{}", rec.error().to_string());
           out.events.push_back(
@@ -159,6 +168,7 @@ Result<std::unique_ptr<Source>> open_candump(const std::string& path, OfflineOpt
         return false;
       }
       const auto& x = **rec;
+      if (copy) copy->write(x);
       // Log time, re-based to the first line: the recording's host clock.
       const double abs = static_cast<double>(x.seconds) + x.nanos * 1e-9;
       if (std::isnan(*t0)) *t0 = abs;

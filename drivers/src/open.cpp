@@ -117,16 +117,39 @@ Result<std::unique_ptr<Source>> open_polhemus_raw_spec(const std::string& spec) 
   if (Status s = only(*p, {"factor"}, spec); !s) return s.error();
   auto f = number(*p, "factor", 1.0, spec);
   if (!f) return f.error();
-  return open_polhemus_raw(p->body, {*f});
+  return open_polhemus_raw(p->body, {*f, {}});
 }
 
 Result<std::unique_ptr<Source>> open_candump_spec(const std::string& spec) {
   auto p = parse_spec(spec, "candump");
   if (!p) return p.error();
-  if (Status s = only(*p, {"factor"}, spec); !s) return s.error();
+  if (Status s = only(*p, {"factor", "candump"}, spec); !s) return s.error();
   auto f = number(*p, "factor", 1.0, spec);
   if (!f) return f.error();
-  return open_candump(p->body, {*f});
+  OfflineOptions o{*f, {}};
+  if (auto it = p->options.find("candump"); it != p->options.end()) o.candump_path = it->second;
+  return open_candump(p->body, o);
+}
+
+Result<std::string> with_candump_log(const std::string& spec, const std::string& log_path) {
+  if (spec.rfind("can:", 0) != 0 && spec.rfind("candump:", 0) != 0)
+    return Error{
+        "a candump log can only be written from a CAN source (can:IFACE or "
+        "candump:FILE)",
+        spec,
+        {},
+        {}};
+  if (log_path.empty() || log_path.find_first_of("&?") != std::string::npos)
+    return Error{"the candump log path must be non-empty, without '&' or '?'", log_path, {}, {}};
+  auto p = parse_spec(spec, spec.rfind("can:", 0) == 0 ? "can" : "candump");
+  if (!p) return p.error();
+  if (p->options.count("candump"))
+    return Error{
+        "the source already names a candump log (candump=" + p->options.at("candump") + ")",
+        spec,
+        {},
+        {}};
+  return spec + (spec.find('?') == std::string::npos ? "?" : "&") + "candump=" + log_path;
 }
 
 const std::vector<DriverSourceKind>& driver_source_kinds() {
@@ -142,7 +165,9 @@ const std::vector<DriverSourceKind>& driver_source_kinds() {
       {"can:",
        "can:IFACE[?candump=LOG]  the CAN sensor hub on SocketCAN (candump= also logs the frames)",
        &open_can_spec},
-      {"candump:", "candump:FILE[?factor=F]  a can-utils candump -l log of the hub (offline)",
+      {"candump:",
+       "candump:FILE[?factor=F&candump=LOG]  a can-utils candump -l log of the hub (offline; "
+       "candump= copies the frames read)",
        &open_candump_spec},
   };
   return kinds;

@@ -33,7 +33,9 @@ const std::vector<SourceKind>& source_kinds() {
        &drivers::open_polhemus_raw_spec},
       {"can:", "can:IFACE[?candump=LOG]  the CAN sensor hub on SocketCAN (candump= also logs frames)",
        &drivers::open_can_spec},
-      {"candump:", "candump:FILE[?factor=F]  a can-utils candump -l log of the CAN hub (offline)",
+      {"candump:",
+       "candump:FILE[?factor=F&candump=LOG]  a can-utils candump -l log of the CAN hub "
+       "(offline; candump= copies the frames read)",
        &drivers::open_candump_spec},
   };
   return kinds;

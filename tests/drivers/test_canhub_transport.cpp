@@ -8,6 +8,7 @@
 #include <bisector/drivers/offline_sources.h>
 #include <bisector/drivers/open.h>
 
+#include "playback_test_util.h"
 #include "polhemus_test_util.h"
 
 #include <catch2/catch.hpp>
@@ -34,7 +35,8 @@ struct HubRig {
   std::atomic<bool> present{true};
   std::unique_ptr<canhub::CanHubSource> src;
 
-  explicit HubRig(canhub::CanHubOptions o = {}) {
+  explicit HubRig(canhub::CanHubOptions o = {}, emulators::CanHubEmulatorOptions e = {})
+      : hub(std::move(e)) {
     o.watchdog = std::chrono::milliseconds(300);
     o.backoff_initial = std::chrono::milliseconds(20);
     o.backoff_max = std::chrono::milliseconds(100);
@@ -71,6 +73,14 @@ TEST_CASE("can: 16 sensors at 240 Hz through the socket read path") {
     CHECK(s.orientation.angularDistance(truth->orientation) < 0.015);
   }
   CHECK(r.src->nominal_rate() == 240.0);
+}
+
+TEST_CASE("can: the emulated hub streams a recorded session, every frame of it") {
+  HubRig r({}, emulators::hub_options(load_playback("playback-can")));
+  SampleBatch all;
+  REQUIRE(collect(*r.src, all, 15.0, has_full_pass));
+  // 0.1 mm position units (half a unit of rounding); the orientation bound of the test above.
+  check_playback(all, 0.5e-4 + 1e-9, 0.015);
 }
 
 TEST_CASE("can: a lost half is a missing sample; counter jumps are dropped frames") {
@@ -151,7 +161,7 @@ TEST_CASE("can: candump log round trip: live source writes it, the offline sourc
     REQUIRE(line.substr(close, 7) == ") can0 ");
   }
   REQUIRE(lines > 16 * 2 * 60);
-  auto src = open_candump(log, {0.0});
+  auto src = open_candump(log, {0.0, {}});
   REQUIRE(src.ok());
   SampleBatch replayed;
   while ((*src)->read(replayed, std::chrono::milliseconds(10)) != ReadStatus::end) {
@@ -187,7 +197,7 @@ TEST_CASE("can: a malformed candump line ends the stream with the file and line"
     std::ofstream o(log);
     o << "(1.000000) can0 080#0000000000001078\n(1.0001) can0 180#00\n";
   }
-  auto src = open_candump(log, {0.0});
+  auto src = open_candump(log, {0.0, {}});
   REQUIRE(src.ok());
   SampleBatch b;
   while ((*src)->read(b, std::chrono::milliseconds(10)) != ReadStatus::end) {

@@ -3,6 +3,7 @@
 #include <bisector/drivers/emulators/pty_device.h>
 #include <bisector/drivers/serial_transport.h>
 
+#include "playback_test_util.h"
 #include "polhemus_test_util.h"
 
 #include <catch2/catch.hpp>
@@ -24,12 +25,13 @@ struct Rig {
   std::unique_ptr<polhemus::PolhemusSource> src;
 
   explicit Rig(const std::string& name, emulators::EmulatedPolhemusOptions o = {},
-               std::function<void(emulators::EmulatedPolhemus&)> before = {}) {
+               std::function<void(emulators::EmulatedPolhemus&)> before = {},
+               bool flow_control = false) {
     std::filesystem::create_directories(BISECTOR_TEST_TMP);
     dev = std::make_shared<emulators::EmulatedPolhemus>(std::move(o));
     if (before) before(*dev);
-    pty =
-        std::make_unique<emulators::PtyPolhemus>(dev, std::string(BISECTOR_TEST_TMP) + "/" + name);
+    pty = std::make_unique<emulators::PtyPolhemus>(dev, std::string(BISECTOR_TEST_TMP) + "/" + name,
+                                                   flow_control);
     const std::string path = pty->link_path();
     src = std::make_unique<polhemus::PolhemusSource>(
         [path] {
@@ -71,6 +73,16 @@ TEST_CASE("serial: start-up sequence, then 16 stations streaming at 240 Hz") {
   CHECK(b.host_time <= steady_seconds());
   CHECK(b.host_time > steady_seconds() - 1.0);
   CHECK(r.src->stats().samples >= 16 * 120);
+}
+
+TEST_CASE("serial: the emulated unit streams a recorded session, every frame of it") {
+  // With RTS/CTS: a host that falls behind for more than the pty's few kB (~20 ms) must not
+  // lose bytes here; what this test is about is that every frame arrives intact.
+  Rig r("tty-playback", emulators::polhemus_options(load_playback("playback-serial")), {}, true);
+  SampleBatch all;
+  REQUIRE(collect(*r.src, all, 15.0, has_full_pass));
+  // f32 centimetres and f32 quaternions on the wire.
+  check_playback(all, 2e-7, 1e-6);
 }
 
 TEST_CASE("serial: garbage in the stream is skipped and counted as a resync") {

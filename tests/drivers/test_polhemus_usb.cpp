@@ -10,6 +10,7 @@ TEST_CASE("usb: emulated device tests (skipped: built without umockdev or libusb
 #include <bisector/drivers/polhemus/commands.h>
 #include <bisector/drivers/usb_transport.h>
 
+#include "playback_test_util.h"
 #include "polhemus_test_util.h"
 #include "umockdev_polhemus.h"
 
@@ -98,6 +99,17 @@ TEST_CASE("usb: garbage, then unplug and replug with the gap recorded") {
   REQUIRE(
       collect(*src, all, 5.0, [&](const SampleBatch& b) { return b.samples.size() >= n + 160; }));
   CHECK(src->stats().reconnects == 1);
+}
+
+TEST_CASE("usb: the emulated unit streams a recorded session, every frame of it") {
+  auto dev = std::make_shared<emulators::EmulatedPolhemus>(
+      emulators::polhemus_options(load_playback("playback-usb")));
+  UmockdevPolhemus usb(dev);
+  auto src = usb_source();
+  SampleBatch all;
+  REQUIRE(collect(*src, all, 15.0, has_full_pass));
+  // f32 centimetres and f32 quaternions on the wire.
+  check_playback(all, 2e-7, 1e-6);
 }
 
 TEST_CASE("usb: a unit without its firmware is detected and named") {

@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace bisector::drivers::emulators {
@@ -27,6 +28,32 @@ std::vector<CanFrame> hub_frames(uint16_t counter, uint32_t hub_time_us, int sen
         encode_orientation(s, pose ? pose->orientation : Eigen::Quaterniond::Identity(), low));
   }
   return out;
+}
+
+CanHubEmulatorOptions hub_options(const Playback& p) {
+  return {.sensors = p.sensors, .rate = p.rate, .motion = p.motion};
+}
+
+uint64_t write_hub_log(CandumpWriter& log, const CanHubEmulatorOptions& opts, uint64_t frames,
+                       double start, const std::string& iface) {
+  const Motion motion = opts.motion ? opts.motion : default_motion();
+  const auto per_second = static_cast<uint64_t>(std::max(1.0, std::round(opts.rate)));
+  uint64_t lines = 0;
+  for (uint64_t f = 0; f < frames; ++f) {
+    std::vector<CanFrame> fr;
+    if (f % per_second == 0) fr.push_back(encode_heartbeat(opts.node, kStateOperational));
+    const auto hub = hub_frames(static_cast<uint16_t>(f),
+                                static_cast<uint32_t>(static_cast<double>(f) * 1e6 / opts.rate),
+                                opts.sensors, opts.rate, motion, f);
+    fr.insert(fr.end(), hub.begin(), hub.end());
+    const double t = start + static_cast<double>(f) / opts.rate;
+    // 100 us apart, or closer if the frame period is too short for that.
+    const double gap = std::min(1e-4, 1.0 / (opts.rate * static_cast<double>(fr.size() + 1)));
+    for (size_t k = 0; k < fr.size(); ++k)
+      log.write(fr[k], t + gap * static_cast<double>(k), iface);
+    lines += fr.size();
+  }
+  return lines;
 }
 
 CanHubEmulator::CanHubEmulator(CanHubEmulatorOptions opts) : opts_(std::move(opts)) {

@@ -6,6 +6,7 @@
 #include <bisector/drivers/polhemus/commands.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -28,20 +29,41 @@ Motion default_motion() {
   };
 }
 
-Motion motion_from_samples(const std::vector<SensorSample>& samples) {
-  auto per = std::make_shared<std::map<int, std::vector<Pose>>>();
-  std::vector<SensorSample> sorted = samples;
-  std::stable_sort(sorted.begin(), sorted.end(), [](const SensorSample& a, const SensorSample& b) {
-    return a.host_time < b.host_time;
-  });
-  for (const auto& s : sorted)
-    if (s.status == SensorStatus::ok)
-      (*per)[s.sensor_id + 1].push_back({s.position, s.orientation});
-  return [per](int station, uint64_t frame) -> std::optional<Pose> {
-    auto it = per->find(station);
-    if (it == per->end() || it->second.empty()) return std::nullopt;
-    return it->second[frame % it->second.size()];
+Result<Playback> playback_from_samples(const std::vector<SensorSample>& samples, double rate,
+                                       const std::string& where) {
+  if (samples.empty()) return Error{"no samples to stream", where, {}, {}};
+  if (!(rate > 0.0)) return Error{"no frame rate to stream at", where, {}, {}};
+  // One row per recorded frame, one column per station.
+  std::map<uint64_t, size_t> row_of;
+  for (const auto& s : samples) row_of.emplace(s.frame_no, 0);
+  size_t n = 0;
+  for (auto& [frame, row] : row_of) row = n++;
+  using Row = std::array<std::optional<Pose>, kMaxStations>;
+  auto rows = std::make_shared<std::vector<Row>>(n);
+  Playback p;
+  p.rate = rate;
+  p.frames = n;
+  for (const auto& s : samples) {
+    const std::string sensor = "sensor " + std::to_string(s.sensor_id);
+    if (s.sensor_id >= kMaxStations)
+      return Error{sensor + ": an emulated device streams sensors 0..15 only", where, {}, {}};
+    p.station_mask |= 1u << s.sensor_id;
+    p.sensors = std::max(p.sensors, s.sensor_id + 1);
+    if (s.status != SensorStatus::ok) continue;
+    if (!s.position.allFinite() || !s.orientation.coeffs().allFinite())
+      return Error{
+          sensor + ", frame " + std::to_string(s.frame_no) + ": pose is not finite", where, {}, {}};
+    (*rows)[row_of[s.frame_no]][s.sensor_id] = Pose{s.position, s.orientation};
+  }
+  p.motion = [rows](int station, uint64_t frame) -> std::optional<Pose> {
+    if (station < 1 || station > kMaxStations) return std::nullopt;
+    return (*rows)[frame % rows->size()][static_cast<size_t>(station - 1)];
   };
+  return p;
+}
+
+EmulatedPolhemusOptions polhemus_options(const Playback& p) {
+  return {.stations = p.station_mask, .rate = p.rate, .motion = p.motion};
 }
 
 EmulatedPolhemus::EmulatedPolhemus(EmulatedPolhemusOptions opts) : opts_(std::move(opts)) {

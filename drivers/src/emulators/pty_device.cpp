@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <vector>
 
 namespace bisector::drivers::emulators {
 
@@ -20,8 +21,9 @@ namespace {
 std::mutex pty_mu;  // serialises open/close against the runner thread
 }
 
-PtyPolhemus::PtyPolhemus(std::shared_ptr<EmulatedPolhemus> device, std::string link_path)
-    : device_(std::move(device)), link_(std::move(link_path)) {
+PtyPolhemus::PtyPolhemus(std::shared_ptr<EmulatedPolhemus> device, std::string link_path,
+                         bool flow_control)
+    : device_(std::move(device)), link_(std::move(link_path)), flow_control_(flow_control) {
   open_pty();
   thread_ = std::thread([this] { run(); });
 }
@@ -73,10 +75,12 @@ void PtyPolhemus::replug() {
 
 void PtyPolhemus::run() {
   uint8_t buf[1024];
+  std::vector<uint8_t> out;  // device output not yet written
   while (!stop_) {
     std::unique_lock lock(pty_mu);
     const int m = master_;
     if (m < 0) {
+      out.clear();  // unplugged: what was in flight is gone
       lock.unlock();
       ::usleep(1000);
       continue;
@@ -92,13 +96,20 @@ void PtyPolhemus::run() {
       if (n <= 0) break;
       device_->receive({buf, static_cast<size_t>(n)}, t);
     }
-    const std::vector<uint8_t> out = device_->poll(t);
+    const std::vector<uint8_t> fresh = device_->poll(t);
+    out.insert(out.end(), fresh.begin(), fresh.end());
     size_t off = 0;
     while (off < out.size()) {
       const ssize_t n = ::write(m, out.data() + off, out.size() - off);
-      if (n <= 0) break;  // buffer full (host not reading): the bytes are lost, as on a UART
+      if (n <= 0) break;  // the host's buffer is full
       off += static_cast<size_t>(n);
     }
+    out.erase(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(off));
+    // No handshake: the rest is lost, as on a UART. With one, it waits, up to a bound.
+    if (!flow_control_)
+      out.clear();
+    else if (out.size() > kFlowControlBuffer)
+      out.erase(out.begin(), out.end() - static_cast<std::ptrdiff_t>(kFlowControlBuffer));
   }
 }
 

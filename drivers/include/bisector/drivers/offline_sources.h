@@ -15,12 +15,16 @@ namespace bisector::drivers {
 
 struct OfflineOptions {
   double factor = 1.0;  ///< playback speed: 1 real time, 0 as fast as the consumer reads
+  /// candump only: also copy every frame read to this log (candump -l format, as the live
+  /// CAN source's candump= option does), for `bisector record --candump`.
+  std::string candump_path;
 };
 
 /// Opens a raw Polhemus byte dump; an Error naming the file if it cannot be read.
 Result<std::unique_ptr<Source>> open_polhemus_raw(const std::string& path, OfflineOptions o = {});
-/// Opens a candump log; an Error naming the file if it cannot be read. A malformed line
-/// later ends the stream with an info event naming the file and line.
+/// Opens a candump log; an Error naming the file if it cannot be read (or `candump_path`
+/// cannot be created). A malformed line later ends the stream with an info event naming the
+/// file and line.
 Result<std::unique_ptr<Source>> open_candump(const std::string& path, OfflineOptions o = {});
 
 }  // namespace bisector::drivers

@@ -4,11 +4,13 @@
 // skipped frames, stalls, and the hub going away and coming back.
 #pragma once
 
+#include <bisector/drivers/canhub/candump.h>
 #include <bisector/drivers/canhub/protocol.h>
 #include <bisector/drivers/emulators/polhemus_device.h>
 
 #include <atomic>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -21,9 +23,18 @@ struct CanHubEmulatorOptions {
   Motion motion;  ///< default_motion() if empty (station = sensor index + 1)
 };
 
+/// A hub streaming `p`: its sensor count, rate and motion.
+CanHubEmulatorOptions hub_options(const Playback& p);
+
 /// The frames of one hub frame: SYNC, then position and orientation of each sensor.
 std::vector<canhub::CanFrame> hub_frames(uint16_t counter, uint32_t hub_time_us, int sensors,
                                          double rate, const Motion& motion, uint64_t frame);
+
+/// Writes `frames` hub frames of `opts` (from frame 0) as the log `candump -l` would have
+/// recorded of the emulated hub on `iface`: frame f at wall-clock `start` + f / rate s, its
+/// frames 100 us apart (a 1 Mbit/s bus), a heartbeat once a second. Returns the lines written.
+uint64_t write_hub_log(canhub::CandumpWriter& log, const CanHubEmulatorOptions& opts,
+                       uint64_t frames, double start, const std::string& iface);
 
 class CanHubEmulator {
  public:

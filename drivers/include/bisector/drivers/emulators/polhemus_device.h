@@ -5,6 +5,7 @@
 #pragma once
 
 #include <bisector/drivers/polhemus/records.h>
+#include <bisector/result.h>
 #include <bisector/sample.h>
 
 #include <cstdint>
@@ -22,9 +23,23 @@ namespace bisector::drivers::emulators {
 using Motion = std::function<std::optional<Pose>(int station, uint64_t frame)>;
 /// A smooth synthetic motion: each station on its own slow circle, turning about +Z.
 Motion default_motion();
-/// Plays recorded samples (a session's, or generated ones) back: station s streams the
-/// samples of sensor s - 1 in host_time order, looping.
-Motion motion_from_samples(const std::vector<SensorSample>& samples);
+
+/// Recorded samples (a session's: replay/session_playback.h) as what an emulated device
+/// streams: the recording's distinct frame numbers, in order, become the device frames,
+/// looping (device frame f shows recorded frame f mod `frames`); station s (CAN index s - 1)
+/// streams sensor s - 1. A sample that is not ok, or a sensor absent from a frame, reads as
+/// out of range; a NaN pose is an error.
+struct Playback {
+  Motion motion;
+  uint64_t frames = 0;        ///< distinct recorded frames
+  uint32_t station_mask = 0;  ///< bit s - 1 set for every sensor s - 1 in the recording
+  int sensors = 0;            ///< highest sensor id + 1
+  double rate = 240.0;        ///< Hz, frame rate to stream at
+};
+/// Errors (naming `where` and the sensor) for no samples or a sensor id above 15 (a Polhemus
+/// has 16 stations, the CAN hub 16 sensors).
+Result<Playback> playback_from_samples(const std::vector<SensorSample>& samples, double rate,
+                                       const std::string& where);
 
 struct EmulatedPolhemusOptions {
   polhemus::Family family = polhemus::Family::liberty;
@@ -33,6 +48,9 @@ struct EmulatedPolhemusOptions {
   double boot_seconds = 0.3;   ///< silent after ^Y
   Motion motion;               ///< default_motion() if empty
 };
+
+/// A Liberty streaming `p`: its stations, rate and motion.
+EmulatedPolhemusOptions polhemus_options(const Playback& p);
 
 class EmulatedPolhemus {
  public:
