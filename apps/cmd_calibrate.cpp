@@ -1,8 +1,10 @@
 // `bisector calibrate`: record the subject standing still in a known pose and write the rig
-// with every body sensor's offset to its bone (and, optionally, the limb lengths implied).
+// with every body sensor's offset to its bone (and, optionally, the limb lengths implied);
+// with --object-pose, also each object sensor's offset to the object resting at that pose.
 #include <bisector/drivers/calibration.h>
 #include <bisector/replay/sources.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -10,12 +12,26 @@
 #include "commands.h"
 
 namespace bisector::apps {
+namespace {
+
+void print_offset(uint16_t sensor, const std::string& on, const Pose& offset, size_t samples,
+                  double spread) {
+  const auto& p = offset.position;
+  const auto& q = offset.orientation;
+  std::printf(
+      "sensor %2u %-16s offset (%+.3f, %+.3f, %+.3f) m  q (%.3f, %.3f, %.3f, %.3f)  "
+      "%zu samples, spread %.1f mm\n",
+      sensor, on.c_str(), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), samples, spread * 1000);
+}
+
+}  // namespace
 
 void register_calibrate(CLI::App& app) {
   struct Opts {
     std::string source, pose = "n", rig_in, out;
     double seconds = 3.0, settle = 0.5;
-    bool fit_lengths = false;
+    bool fit_lengths = false, object_only = false;
+    std::vector<double> object_pose;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = app.add_subcommand(
@@ -43,6 +59,16 @@ void register_calibrate(CLI::App& app) {
   c->add_flag("--fit-lengths", o->fit_lengths,
               "Also estimate torso, arm and leg lengths from the sensors (needs sensors placed "
               "close to the input rig's offsets)");
+  CLI::Option* object_pose =
+      c->add_option("--object-pose", o->object_pose,
+                    "x,y,z,yaw_deg: the object rests upright at this pose during the recording "
+                    "(base centre at x, y, z in metres, world frame; turned yaw_deg about +Z from "
+                    "its rest orientation; see docs/rig-setup.md): also calibrate its sensors")
+          ->delimiter(',')
+          ->expected(4);
+  c->add_flag("--object-only", o->object_only,
+              "Calibrate only the object sensors (no subject in the pose)")
+      ->needs(object_pose);
   c->add_option("-o,--output", o->out, "Rig file (TOML) to write")->required();
   c->callback([o] {
     auto src = replay::open_source(o->source);
@@ -83,20 +109,23 @@ void register_calibrate(CLI::App& app) {
     drivers::CalibrationOptions co;
     co.pose = o->pose == "t" ? drivers::CalibrationPose::t_pose : drivers::CalibrationPose::n_pose;
     co.fit_lengths = o->fit_lengths;
+    co.object_only = o->object_only;
+    if (!o->object_pose.empty()) {
+      const auto& v = o->object_pose;
+      co.object_pose = drivers::object_rest_pose({v[0], v[1], v[2]}, v[3] * M_PI / 180.0);
+    }
     auto res = drivers::calibrate_rig(kept, rig, co);
     if (!res.ok()) throw BisectorError(res.error());
     for (const auto& w : res->warnings) std::fprintf(stderr, "calibrate: warning: %s\n", w.c_str());
-    std::printf("heading %.1f deg, pelvis at (%.3f, %.3f, %.3f) m\n", res->heading * 57.29578,
-                res->pelvis.x(), res->pelvis.y(), res->pelvis.z());
-    for (const auto& sc : res->sensors) {
-      const auto& p = sc.sensor_in_bone.position;
-      const auto& q = sc.sensor_in_bone.orientation;
-      std::printf(
-          "sensor %2u %-16s offset (%+.3f, %+.3f, %+.3f) m  q (%.3f, %.3f, %.3f, %.3f)  "
-          "%zu samples, spread %.1f mm\n",
-          sc.sensor, std::string(bone_name(sc.bone)).c_str(), p.x(), p.y(), p.z(), q.w(), q.x(),
-          q.y(), q.z(), sc.samples, sc.spread * 1000);
-    }
+    if (!o->object_only)
+      std::printf("heading %.1f deg, pelvis at (%.3f, %.3f, %.3f) m\n", res->heading * 57.29578,
+                  res->pelvis.x(), res->pelvis.y(), res->pelvis.z());
+    for (const auto& sc : res->sensors)
+      print_offset(sc.sensor, std::string(bone_name(sc.bone)), sc.sensor_in_bone, sc.samples,
+                   sc.spread);
+    for (const auto& oc : res->object_sensors)
+      print_offset(oc.sensor, "object " + res->rig.object->name, oc.sensor_in_object, oc.samples,
+                   oc.spread);
     if (o->fit_lengths)
       for (int i = 0; i < kBoneCount; ++i)
         std::printf("length %-16s %.3f m\n", std::string(kBoneNames[i]).c_str(),

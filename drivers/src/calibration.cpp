@@ -114,17 +114,21 @@ double standing_pelvis_height(const RigConfig& rig) {
          rig.bone(Bone::left_shin).length;
 }
 
-Result<CalibrationResult> calibrate_rig(const std::vector<SensorSample>& samples,
-                                        const RigConfig& rig, const CalibrationOptions& opts) {
-  CalibrationResult res;
-  res.rig = rig;
-  // 1. The mean reading of every body sensor.
-  struct Acc {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Vector4d qsum = Eigen::Vector4d::Zero();
-    std::vector<Eigen::Vector3d> pos;
-    std::optional<Eigen::Quaterniond> ref;
-  };
+Pose object_rest_pose(const Eigen::Vector3d& at, double yaw) {
+  return Pose{at, Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()))};
+}
+
+namespace {
+
+// The readings of one sensor while it is held still.
+struct Acc {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Vector4d qsum = Eigen::Vector4d::Zero();
+  std::vector<Eigen::Vector3d> pos;
+  std::optional<Eigen::Quaterniond> ref;
+};
+
+std::map<uint16_t, Acc> accumulate(const std::vector<SensorSample>& samples) {
   std::map<uint16_t, Acc> acc;
   for (const auto& s : samples) {
     if (s.status != SensorStatus::ok || !s.position.allFinite()) continue;
@@ -136,40 +140,92 @@ Result<CalibrationResult> calibrate_rig(const std::vector<SensorSample>& samples
     a.sum += s.position;
     a.pos.push_back(s.position);
   }
-  struct Mean {
+  return acc;
+}
+
+struct Mean {
+  Pose pose;
+  size_t n = 0;
+  double spread = 0.0;
+};
+
+// The mean reading of sensor `id` (`name` in messages); an error if it has too few samples,
+// a warning in `warnings` if it moved.
+Result<Mean> mean_reading(const std::map<uint16_t, Acc>& acc, uint16_t id, const std::string& name,
+                          const CalibrationOptions& opts, std::vector<std::string>& warnings) {
+  auto it = acc.find(id);
+  const size_t n = it == acc.end() ? 0 : it->second.pos.size();
+  if (n == 0 || n < opts.min_samples)
+    return Error{"only " + std::to_string(n) + " good samples (need " +
+                     std::to_string(opts.min_samples) + "): is it connected and in range?",
+                 name,
+                 {},
+                 {}};
+  const Acc& a = it->second;
+  Mean m;
+  m.n = n;
+  m.pose.position = a.sum / static_cast<double>(n);
+  Eigen::Quaterniond q;
+  q.coeffs() = a.qsum;
+  m.pose.orientation = q.normalized();
+  double ss = 0;
+  for (const auto& p : a.pos) ss += (p - m.pose.position).squaredNorm();
+  m.spread = std::sqrt(ss / static_cast<double>(n));
+  if (m.spread > opts.max_spread)
+    warnings.push_back(name + " moved during calibration (RMS " +
+                       std::to_string(m.spread * 1000).substr(0, 5) + " mm): hold still");
+  return m;
+}
+
+// Object sensors: object-from-sensor = (world-from-object)^-1 * world-from-sensor.
+Status calibrate_object(const std::map<uint16_t, Acc>& acc, const Pose& object_pose,
+                        const CalibrationOptions& opts, CalibrationResult& res) {
+  if (!res.rig.object || res.rig.object->sensors.empty())
+    return Error{
+        "the rig has no object sensors to calibrate ([[object.sensors]])", res.rig.source, {}, {}};
+  const Pose world_to_object = object_pose.inverse();
+  for (auto& os : res.rig.object->sensors) {
+    const std::string name =
+        "sensor " + std::to_string(os.id) + " (object " + res.rig.object->name + ")";
+    auto m = mean_reading(acc, os.id, name, opts, res.warnings);
+    if (!m) return m.error();
+    os.sensor_in_object = world_to_object * m->pose;
+    os.sensor_in_object.orientation.normalize();
+    res.object_sensors.push_back({os.id, os.sensor_in_object, m->n, m->spread});
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<CalibrationResult> calibrate_rig(const std::vector<SensorSample>& samples,
+                                        const RigConfig& rig, const CalibrationOptions& opts) {
+  CalibrationResult res;
+  res.rig = rig;
+  // 1. The mean reading of every sensor.
+  const std::map<uint16_t, Acc> acc = accumulate(samples);
+  if (opts.object_pose) {
+    if (Status s = calibrate_object(acc, *opts.object_pose, opts, res); !s) return s.error();
+  } else if (opts.object_only) {
+    return Error{"object-only calibration needs the object's rest pose", rig.source, {}, {}};
+  }
+  if (opts.object_only) return res;
+  struct BoneMean {
     Bone bone;
     uint16_t id;
     Pose pose;
     size_t n;
     double spread;
   };
-  std::vector<Mean> means;
+  std::vector<BoneMean> means;
   for (int i = 0; i < kBoneCount; ++i) {
     const auto& spec = rig.bones[i];
     if (!spec.sensor) continue;
     const std::string name =
         "sensor " + std::to_string(*spec.sensor) + " (" + std::string(kBoneNames[i]) + ")";
-    auto it = acc.find(*spec.sensor);
-    const size_t n = it == acc.end() ? 0 : it->second.pos.size();
-    if (n < opts.min_samples)
-      return Error{"only " + std::to_string(n) + " good samples (need " +
-                       std::to_string(opts.min_samples) + "): is it connected and in range?",
-                   name,
-                   {},
-                   {}};
-    const Acc& a = it->second;
-    Mean m{static_cast<Bone>(i), *spec.sensor, {}, n, 0.0};
-    m.pose.position = a.sum / static_cast<double>(n);
-    Eigen::Quaterniond q;
-    q.coeffs() = a.qsum;
-    m.pose.orientation = q.normalized();
-    double ss = 0;
-    for (const auto& p : a.pos) ss += (p - m.pose.position).squaredNorm();
-    m.spread = std::sqrt(ss / static_cast<double>(n));
-    if (m.spread > opts.max_spread)
-      res.warnings.push_back(name + " moved during calibration (RMS " +
-                             std::to_string(m.spread * 1000).substr(0, 5) + " mm): hold still");
-    means.push_back(m);
+    auto m = mean_reading(acc, *spec.sensor, name, opts, res.warnings);
+    if (!m) return m.error();
+    means.push_back(BoneMean{static_cast<Bone>(i), *spec.sensor, m->pose, m->n, m->spread});
   }
   // 2. Heading: the subject's left is where the left-side sensors are.
   Eigen::Vector3d lsum = Eigen::Vector3d::Zero(), rsum = Eigen::Vector3d::Zero();

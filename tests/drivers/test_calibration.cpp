@@ -35,10 +35,25 @@ RigConfig perturbed(const RigConfig& rig, std::mt19937& rng) {
   return t;
 }
 
+// What sensor `id` at `sp` reads in frame `f`: 1 mm of position noise, 0.17 degrees of
+// orientation noise; `flip` sends the orientation as -q (the same rotation).
+SensorSample reading(uint16_t id, int f, const Pose& sp, bool flip, std::mt19937& rng) {
+  std::normal_distribution<double> pn(0.0, 0.001), an(0.0, 0.003);
+  SensorSample s;
+  s.sensor_id = id;
+  s.frame_no = static_cast<uint64_t>(f);
+  s.host_time = s.device_time = f / 240.0;
+  s.position = sp.position + Eigen::Vector3d(pn(rng), pn(rng), pn(rng));
+  s.orientation = (sp.orientation * Eigen::AngleAxisd(an(rng), Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(an(rng), Eigen::Vector3d::UnitY()))
+                      .normalized();
+  if (flip) s.orientation.coeffs() = -s.orientation.coeffs();
+  return s;
+}
+
 std::vector<SensorSample> record(const RigConfig& truth, CalibrationPose pose, double heading,
                                  const Eigen::Vector2d& at, std::mt19937& rng,
                                  double seconds = 3.0) {
-  std::normal_distribution<double> pn(0.0, 0.001), an(0.0, 0.003);  // 1 mm, 0.17 degrees
   const auto bones = known_pose_bones(
       truth, pose, Eigen::Vector3d(at.x(), at.y(), standing_pelvis_height(truth)), heading);
   std::vector<SensorSample> out;
@@ -48,16 +63,7 @@ std::vector<SensorSample> record(const RigConfig& truth, CalibrationPose pose, d
       const auto& spec = truth.bones[i];
       if (!spec.sensor) continue;
       const Pose sp = sensor_pose_for(bones[i], spec.sensor_in_bone);
-      SensorSample s;
-      s.sensor_id = *spec.sensor;
-      s.frame_no = static_cast<uint64_t>(f);
-      s.host_time = s.device_time = f / 240.0;
-      s.position = sp.position + Eigen::Vector3d(pn(rng), pn(rng), pn(rng));
-      s.orientation = (sp.orientation * Eigen::AngleAxisd(an(rng), Eigen::Vector3d::UnitX()) *
-                       Eigen::AngleAxisd(an(rng), Eigen::Vector3d::UnitY()))
-                          .normalized();
-      if (f % 2 == 1) s.orientation.coeffs() = -s.orientation.coeffs();  // same rotation
-      out.push_back(s);
+      out.push_back(reading(*spec.sensor, f, sp, f % 2 == 1, rng));
     }
   }
   return out;
@@ -137,4 +143,125 @@ TEST_CASE("calibration names the sensor that has no data, and warns about motion
   REQUIRE(moved.ok());
   REQUIRE(moved->warnings.size() == 1);
   CHECK(moved->warnings[0].find("sensor 4") != std::string::npos);
+}
+
+namespace {
+
+// The object resting at `object_pose` with sensors at `truth`'s (perturbed) offsets, read with
+// the same noise as the body sensors.
+std::vector<SensorSample> record_object(const RigConfig& truth, const Pose& object_pose,
+                                        std::mt19937& rng, double seconds = 3.0) {
+  std::vector<SensorSample> out;
+  for (int f = 0; f < static_cast<int>(seconds * 240); ++f)
+    for (const auto& os : truth.object->sensors)
+      out.push_back(reading(os.id, f, object_pose * os.sensor_in_object, f % 3 == 0, rng));
+  return out;
+}
+
+RigConfig perturbed_object(const RigConfig& rig, std::mt19937& rng) {
+  std::uniform_real_distribution<double> shift(-0.05, 0.05), turn(-0.6, 0.6);
+  RigConfig t = rig;
+  for (auto& os : t.object->sensors) {
+    os.sensor_in_object.position += Eigen::Vector3d(shift(rng), shift(rng), shift(rng));
+    os.sensor_in_object.orientation =
+        (os.sensor_in_object.orientation *
+         Eigen::AngleAxisd(turn(rng), Eigen::Vector3d(1, 2, 3).normalized()))
+            .normalized();
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("calibration recovers the object sensors' offsets from the object at a known pose") {
+  const RigConfig nominal = default_rig();
+  REQUIRE(nominal.object);
+  REQUIRE(nominal.object->sensors.size() == 2);
+  double worst_mm = 0, worst_deg = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    std::mt19937 rng(500 + trial);
+    RigConfig truth = perturbed(nominal, rng);
+    truth.object = perturbed_object(nominal, rng).object;
+    // The subject stands in the N-pose while the box rests on its floor mark beside them.
+    const Pose box = object_rest_pose({0.6 - 0.3 * trial, 1.2, 0.0}, -1.5 + 1.1 * trial);
+    auto samples = record(truth, CalibrationPose::n_pose, 0.4 * trial, {0, 0}, rng);
+    const auto obj = record_object(truth, box, rng);
+    samples.insert(samples.end(), obj.begin(), obj.end());
+    CalibrationOptions o;
+    o.object_pose = box;
+    auto r = calibrate_rig(samples, nominal, o);
+    REQUIRE(r.ok());
+    CHECK(r->sensors.size() == 14);
+    REQUIRE(r->object_sensors.size() == 2);
+    check_recovered(*r, truth, &worst_mm, &worst_deg);
+    for (size_t k = 0; k < 2; ++k) {
+      const auto& got = r->object_sensors[k];
+      const auto& want = truth.object->sensors[k];
+      REQUIRE(got.sensor == want.id);
+      const double mm =
+          (got.sensor_in_object.position - want.sensor_in_object.position).norm() * 1e3;
+      const double deg =
+          got.sensor_in_object.orientation.angularDistance(want.sensor_in_object.orientation) *
+          180 / M_PI;
+      INFO("object sensor " << got.sensor << ": " << mm << " mm, " << deg << " deg");
+      CHECK(mm < 5.0);
+      CHECK(deg < 2.0);
+      worst_mm = std::max(worst_mm, mm);
+      worst_deg = std::max(worst_deg, deg);
+      // Written into the rig, and what the rig reads back from TOML.
+      const ObjectSensor* in_rig = r->rig.object_sensor(want.id);
+      REQUIRE(in_rig != nullptr);
+      CHECK(in_rig->sensor_in_object.position == got.sensor_in_object.position);
+      auto back = parse_rig(rig_to_toml(r->rig), "calibrated", "");
+      REQUIRE(back.ok());
+      CHECK(
+          (back->object_sensor(want.id)->sensor_in_object.position - got.sensor_in_object.position)
+              .norm() < 1e-6);
+    }
+    // Without the object's pose the object sensors keep the input rig's offsets.
+    auto plain = calibrate_rig(samples, nominal, {});
+    REQUIRE(plain.ok());
+    CHECK(plain->object_sensors.empty());
+    CHECK(plain->rig.object_sensor(14)->sensor_in_object.position ==
+          nominal.object_sensor(14)->sensor_in_object.position);
+  }
+  WARN("worst recovered offset error with the object: " << worst_mm << " mm, " << worst_deg
+                                                        << " degrees");
+}
+
+TEST_CASE("object-only calibration needs no subject, and names a missing object sensor") {
+  const RigConfig nominal = default_rig();
+  std::mt19937 rng(11);
+  RigConfig truth = nominal;
+  truth.object = perturbed_object(nominal, rng).object;
+  const Pose table = object_rest_pose({-0.4, 0.9, 0.72}, 0.5);  // on a table top
+  auto samples = record_object(truth, table, rng, 1.0);
+  CalibrationOptions o;
+  o.object_pose = table;
+  o.object_only = true;
+  auto r = calibrate_rig(samples, nominal, o);
+  REQUIRE(r.ok());
+  CHECK(r->sensors.empty());
+  REQUIRE(r->object_sensors.size() == 2);
+  CHECK((r->object_sensors[1].sensor_in_object.position -
+         truth.object->sensors[1].sensor_in_object.position)
+            .norm() < 0.005);
+  // The body sensors' offsets are left as they were.
+  CHECK(r->rig.bone(Bone::head).sensor_in_bone.position ==
+        nominal.bone(Bone::head).sensor_in_bone.position);
+
+  std::vector<SensorSample> without;
+  for (const auto& s : samples)
+    if (s.sensor_id != 15) without.push_back(s);
+  auto missing = calibrate_rig(without, nominal, o);
+  REQUIRE_FALSE(missing.ok());
+  CHECK(missing.error().to_string().find("sensor 15 (object box)") != std::string::npos);
+  CalibrationOptions no_pose;
+  no_pose.object_only = true;
+  CHECK_FALSE(calibrate_rig(samples, nominal, no_pose).ok());
+  RigConfig no_object = nominal;
+  no_object.object.reset();
+  auto none = calibrate_rig(samples, no_object, o);
+  REQUIRE_FALSE(none.ok());
+  CHECK(none.error().to_string().find("no object sensors") != std::string::npos);
 }
