@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <map>
 
@@ -196,12 +197,23 @@ BENCHMARK(BM_canhub_decode)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_candump_parse_decode)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_candump_file_decode)->Unit(benchmark::kMillisecond);
 
-// Times one decode of the 10 s fixture directly, for the summary line.
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+// Times one decode of the 10 s fixture directly, for the summary line: thread CPU time, the
+// best of 5 (the build machine is shared, and wall time there says more about the neighbours).
 template <typename F>
 double seconds_of(F&& f) {
-  const auto a = std::chrono::steady_clock::now();
-  for (int i = 0; i < 5; ++i) f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() / 5;
+  double best = 1e300;
+  for (int i = 0; i < 5; ++i) {
+    const double a = thread_cpu_seconds();
+    f();
+    best = std::min(best, thread_cpu_seconds() - a);
+  }
+  return best;
 }
 
 }  // namespace
@@ -240,7 +252,7 @@ int main(int argc, char** argv) {
   });
   const double t_file = seconds_of([&] { decode_candump_file(out); });
   std::printf(
-      "summary: decode throughput vs live rate (16 sensors x 240 Hz): polhemus %.0fx, "
+      "summary: decode throughput vs live rate (16 sensors x 240 Hz, CPU time): polhemus %.0fx, "
       "canhub %.0fx, candump %.0fx (from a file %.0fx) real time (goal > 1000x); polhemus "
       "decode is %.1fx slower than a memcpy of its bytes in this run\n",
       kSeconds / t_pol, kSeconds / t_hub, kSeconds / t_dump, kSeconds / t_file, t_pol / t_copy);
