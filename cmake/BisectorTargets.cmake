@@ -6,6 +6,14 @@ if(BISECTOR_SANITIZE)
   target_compile_options(bisector_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(bisector_options INTERFACE -fsanitize=address,undefined)
 endif()
+# Fuzzing: every library is instrumented for coverage (not only the fuzz target's own file),
+# or libFuzzer cannot see which branches of the parsers an input reached.
+if(BISECTOR_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BISECTOR_FUZZ needs clang (configure with CC=clang CXX=clang++)")
+  endif()
+  target_compile_options(bisector_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 target_link_libraries(bisector_options INTERFACE Threads::Threads)
 
 # bisector_folder_library(NAME DEPS...): a static library from NAME/src/*.cpp with public

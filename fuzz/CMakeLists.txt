@@ -5,5 +5,7 @@ foreach(f ${fsrcs})
   add_executable(${base} ${f})
   target_compile_options(${base} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(${base} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(${base} PRIVATE bisector::recognizer)
+  # The parsers under test live in drivers/ and replay/: linking only those keeps the fuzz
+  # build (clang, ASan, UBSan, coverage on every file) small enough for CI.
+  target_link_libraries(${base} PRIVATE bisector::replay bisector_options)
 endforeach()

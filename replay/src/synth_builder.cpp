@@ -195,7 +195,9 @@ ScriptBuilder::WalkResult ScriptBuilder::walk(const Vector3d& target_in, double 
   std::array<double, 2> foot_u = {0.0, 0.0};
   mark();
   for (size_t k = 0; k < plan.size(); ++k) {
-    const auto [side, nu] = plan[k];
+    // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+    const int side = plan[k].first;
+    const double nu = plan[k].second;
     const double pu = foot_u[side];
     // Obstacles this swing passes over.
     std::vector<const Obstacle*> over;
