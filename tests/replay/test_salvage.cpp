@@ -21,7 +21,8 @@ namespace {
 
 std::string tmp_path(const std::string& name) {
   std::filesystem::create_directories(BISECTOR_TEST_TMP);
-  return std::string(BISECTOR_TEST_TMP) + "/salvage_" + name + ".bsn";
+  // Per process: ctest runs this file's test cases in parallel, each writing its own fixture.
+  return std::string(BISECTOR_TEST_TMP) + "/salvage_" + name + "_" + std::to_string(::getpid()) + ".bsn";
 }
 
 SensorSample sample_at(uint64_t i) {  // a deterministic stream: 16 sensors per frame, 240 Hz
