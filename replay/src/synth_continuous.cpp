@@ -50,12 +50,24 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
   b.add_phase(rest);
   b.hold(rng.uniform(0.6, 1.2));
 
-  // What can follow what, with this object.
-  std::vector<std::string> at_rest = {"pick_floor"};
-  for (const auto& v : variants_for(object, InteractionClass::step_over)) at_rest.push_back(v);
+  // What can follow what, with this object: only the classes the dataset has clips of for it
+  // (Table 1's assignment), so that a database of the dataset can recognise every segment.
+  auto in_table = [&](InteractionClass cls) {
+    for (const auto& cell : dataset_table())
+      if (cell.object == object && cell.cls == cls && cell.count > 0) return true;
+    return false;
+  };
+  std::vector<std::string> at_rest;
+  if (in_table(InteractionClass::pick_up)) at_rest.push_back("pick_floor");
+  if (in_table(InteractionClass::step_over))
+    for (const auto& v : variants_for(object, InteractionClass::step_over)) at_rest.push_back(v);
   for (const auto& v : variants_for(object, InteractionClass::other)) {
     const auto& mv = motion_variant(v);
     if (!mv.starts_held && v != "read" && v != "drink" && v != "put_on") at_rest.push_back(v);
+  }
+  if (at_rest.empty()) {  // an object the table only has "other" clips of (the hat): any motion
+    at_rest.push_back("pick_floor");
+    for (const auto& v : variants_for(object, InteractionClass::step_over)) at_rest.push_back(v);
   }
   if (object == "table" || object == "chair")  // heavy: mostly not carried about
     at_rest.push_back(at_rest.back());

@@ -290,6 +290,26 @@ TEST_CASE("synth: continuous sessions hold ordered, separate true segments") {
   CHECK_NOFAIL(c.max_penetration < 0.03);
 }
 
+TEST_CASE("synth: continuous sessions chain only classes the dataset has for their object") {
+  // The table has no step-over clip in Table 1: a database of the dataset could not recognise
+  // stepping over it, so a continuous session of the table must not contain one.
+  for (const std::string object : {"table", "box", "hula_hoop"}) {
+    std::set<std::string> have;
+    for (const auto& cell : dataset_table())
+      if (cell.object == object && cell.count > 0) have.insert(std::string(class_label(cell.cls)));
+    ContinuousOptions o;
+    o.seed = 3;
+    o.interactions = 8;
+    o.rate = 30.0;
+    o.object = object;
+    for (int k = 0; k < 2; ++k)
+      for (const auto& a : simulate_continuous(o, k).session.annotations) {
+        INFO(object << " session " << k << ": " << a.label);
+        CHECK(have.count(a.label) == 1);
+      }
+  }
+}
+
 TEST_CASE("synth: bad input is refused with a message") {
   ClipSpec s;
   s.object = "spaceship";
