@@ -3,7 +3,8 @@
 #   fuzz/run-short.sh BUILD_DIR [SECONDS]   (default 30 s per target)
 # Each target starts from its committed seeds in fuzz/corpus/<target>/ (copied to a scratch
 # corpus so the committed one stays small). Exit status is non-zero if any target failed
-# (crash, sanitizer report, timeout) or no target was found.
+# (crash, sanitizer report, timeout) or no target was found; a failing input is kept in
+# BUILD_DIR/fuzz-artifacts/.
 set -u
 build=${1:?usage: fuzz/run-short.sh BUILD_DIR [SECONDS]}
 secs=${2:-30}
@@ -26,7 +27,15 @@ for exe in "$build"/fuzz/fuzz_*; do
     failed=$((failed + 1))
     echo "!! $name FAILED; last lines of its log:"
     tail -40 "$scratch/$name.log"
-    for a in "$scratch/$name"-*; do [ -f "$a" ] && echo "   artifact: $(basename "$a") ($(wc -c < "$a") bytes)"; done
+    # Keep the crashing input (the scratch directory goes at exit): it becomes a regression
+    # seed in fuzz/corpus/<target>/ and a unit test once the parser is fixed.
+    mkdir -p "$build/fuzz-artifacts"
+    for a in "$scratch/$name"-*; do
+      [ -f "$a" ] || continue
+      cp "$a" "$build/fuzz-artifacts/"
+      echo "   artifact: $build/fuzz-artifacts/$(basename "$a") ($(wc -c < "$a") bytes):"
+      od -An -c "$a" | head -8
+    done
   fi
 done
 if [ "$found" -eq 0 ]; then
