@@ -45,6 +45,12 @@ struct HubRig {
       int sv[2];
       if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv) != 0)
         return Error{"socketpair failed", "test", {}, {}};
+      // Room for ~1 s of frames, as a CAN socket's queue with a raised rcvbuf would have: the
+      // default holds ~25 ms, and a test reader starved for longer (sanitizers, a busy
+      // machine) would lose frames that the tests count. SO_SNDBUFFORCE needs root.
+      const int bytes = 8 << 20;
+      if (::setsockopt(sv[1], SOL_SOCKET, SO_SNDBUFFORCE, &bytes, sizeof bytes) != 0)
+        ::setsockopt(sv[1], SOL_SOCKET, SO_SNDBUF, &bytes, sizeof bytes);
       hub.attach(sv[1]);
       return adopt_can_descriptor(sv[0], "socketpair");
     };
