@@ -4,8 +4,9 @@
 #     those labelled "slow" (whole-dataset checks). NOT YET GATING: it was not verified before
 #     this submission, so its result is printed but does not fail the run (BISECTOR_ASAN_GATING=1
 #     makes it gate);
-#  2. the normal build (build/) runs every test; this one gates.
-#  Fuzz targets: BISECTOR_CI_FUZZ=1 also builds them with clang and runs each for 20 s.
+#  2. the fuzz targets, built with clang (build-fuzz/) and run 15 s each from their committed
+#     seeds; this one gates (BISECTOR_CI_FUZZ=0 skips it);
+#  3. the normal build (build/) runs every test; this one gates.
 # Usage: scripts/test.sh [--quick]   (quick: normal build only)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,12 +31,12 @@ if [ "${1:-}" != "--quick" ]; then
     [ "${BISECTOR_ASAN_GATING:-0}" = 1 ] && exit 1
   fi
 
-  if [ "${BISECTOR_CI_FUZZ:-0}" = 1 ] && command -v clang++ >/dev/null; then
+  if [ "${BISECTOR_CI_FUZZ:-1}" = 1 ] && command -v clang++ >/dev/null; then
     echo "== fuzz targets, a short bounded run each (build-fuzz/) =="
     targets=$(cd "$root/fuzz" && ls fuzz_*.cpp | sed 's/\.cpp$//' | tr '\n' ' ')
     BUILD_TARGETS="$targets" CC=clang CXX=clang++ bash "$root/scripts/build.sh" "$root/build-fuzz" \
       -DBISECTOR_FUZZ=ON -DBISECTOR_SANITIZE=ON -DBISECTOR_TESTS=OFF -DBISECTOR_BENCH=OFF
-    bash "$root/fuzz/run-short.sh" "$root/build-fuzz" 20
+    bash "$root/fuzz/run-short.sh" "$root/build-fuzz" 15
   fi
 fi
 
