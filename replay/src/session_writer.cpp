@@ -1,5 +1,5 @@
-// The session writer (chunked, one write(2) per record batch, periodic fdatasync) and the
-// annotation appender.
+// The session writer (chunked, one write(2) per record batch, fdatasync about once a second on
+// a thread of its own) and the annotation appender.
 #include <bisector/replay/session.h>
 
 #include <fcntl.h>
@@ -8,11 +8,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
+#include <mutex>
 #include <set>
+#include <thread>
 
 #include "session_codec.h"
 
@@ -34,10 +38,6 @@ Status write_all(int fd, std::string_view bytes, const std::string& path, uint64
   return {};
 }
 
-double wall_seconds() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
 }  // namespace
 
 struct SessionWriter::Impl {
@@ -50,8 +50,20 @@ struct SessionWriter::Impl {
   uint64_t samples_in = 0;
   uint64_t samples_out = 0;
   uint32_t next_id = 1;
-  double last_sync = 0.0;
-  bool dirty = false;  // written since the last fdatasync
+
+  // fdatasync runs on its own thread (sync_interval > 0): the writing thread hands each chunk
+  // to the kernel with one write(2), which is all a process crash (SIGKILL) needs, and never
+  // waits for the disk; the syncer makes what was written durable against a power cut about
+  // once per sync_interval, and once at once for the header. close() syncs the rest itself.
+  std::thread syncer;
+  std::mutex sync_mu;
+  std::condition_variable sync_cv;
+  bool sync_stop = false;          // guarded by sync_mu
+  bool sync_asked = false;         // guarded by sync_mu
+  std::atomic<bool> dirty{false};  // written since the last fdatasync began
+  std::atomic<uint64_t> syncs{0};
+
+  ~Impl() { stop_syncer(); }
 
   void emit() {
     if (out.empty()) return;
@@ -60,17 +72,50 @@ struct SessionWriter::Impl {
     if (!st.ok()) throw BisectorError(st.error());
     bytes += out.size();
     out.clear();
-    dirty = true;
-    if (opts.sync_interval > 0.0) {
-      const double now = wall_seconds();
-      if (now - last_sync >= opts.sync_interval) sync(now);
-    }
+    dirty.store(true, std::memory_order_release);
   }
-  void sync(double now) {
-    if (fd >= 0 && dirty && ::fdatasync(fd) != 0)
+  // Makes everything written so far durable (if anything was written since the last sync).
+  // Clearing `dirty` before the call is what keeps it exact: a write that completes after the
+  // exchange sets it again and is covered by the next sync.
+  void sync_now(int sync_fd) {
+    if (!dirty.exchange(false, std::memory_order_acq_rel)) return;
+    if (::fdatasync(sync_fd) != 0)
       spdlog::warn("{}: fdatasync failed: {}", path, std::strerror(errno));
-    dirty = false;
-    last_sync = now;
+    syncs.fetch_add(1, std::memory_order_relaxed);
+  }
+  void start_syncer() {
+    const auto interval = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(opts.sync_interval));
+    syncer = std::thread([this, interval, sync_fd = fd] {
+      std::unique_lock lock(sync_mu);
+      auto next = std::chrono::steady_clock::now() + interval;
+      while (true) {
+        sync_cv.wait_until(lock, next, [&] { return sync_stop || sync_asked; });
+        if (sync_stop) return;
+        if (!sync_asked && std::chrono::steady_clock::now() < next) continue;
+        sync_asked = false;
+        lock.unlock();
+        sync_now(sync_fd);
+        lock.lock();
+        next = std::chrono::steady_clock::now() + interval;
+      }
+    });
+  }
+  void ask_sync() {
+    {
+      std::lock_guard lock(sync_mu);
+      sync_asked = true;
+    }
+    sync_cv.notify_one();
+  }
+  void stop_syncer() {
+    if (!syncer.joinable()) return;
+    {
+      std::lock_guard lock(sync_mu);
+      sync_stop = true;
+    }
+    sync_cv.notify_one();
+    syncer.join();
   }
   // Encodes the pending samples as one chunk record into `out` (not yet written).
   void stage_chunk() {
@@ -97,8 +142,11 @@ SessionWriter::SessionWriter(const std::string& path, const SessionMetadata& met
         Error{std::string("cannot create session file: ") + std::strerror(errno), path, {}, {}});
   impl_->out = codec::encode_file_header(meta, rig);
   impl_->emit();
-  // The header is what makes the file readable at all: on disk before any sample.
-  if (opts.sync_interval > 0.0) impl_->sync(wall_seconds());
+  // The header is what makes the file readable at all: the syncer's first job.
+  if (opts.sync_interval > 0.0) {
+    impl_->start_syncer();
+    impl_->ask_sync();
+  }
   impl_->pending.reserve(4096);
 }
 
@@ -155,7 +203,8 @@ void SessionWriter::close() {
   if (m.fd < 0) return;
   m.stage_chunk();
   m.emit();
-  if (m.opts.sync_interval > 0.0) m.sync(wall_seconds());
+  m.stop_syncer();
+  if (m.opts.sync_interval > 0.0) m.sync_now(m.fd);
   const int fd = m.fd;
   m.fd = -1;
   if (::close(fd) != 0)
@@ -166,6 +215,7 @@ void SessionWriter::close() {
 uint64_t SessionWriter::bytes_written() const { return impl_->bytes; }
 uint64_t SessionWriter::samples_written() const { return impl_->samples_in; }
 uint64_t SessionWriter::samples_flushed() const { return impl_->samples_out; }
+uint64_t SessionWriter::syncs() const { return impl_->syncs.load(); }
 const std::string& SessionWriter::path() const { return impl_->path; }
 
 namespace {

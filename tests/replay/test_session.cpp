@@ -4,11 +4,13 @@
 #include <catch2/catch.hpp>
 
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
 
 using namespace bisector;
 using namespace bisector::replay;
@@ -177,6 +179,46 @@ TEST_CASE("every full chunk is in the file while the writer is still open") {
   w.flush();
   auto rs2 = read_session(path);
   REQUIRE(rs2->session.samples.size() == in.size());
+}
+
+TEST_CASE("the writer's own thread syncs the header, about once per sync_interval, and close") {
+  const std::string path = tmp_path("syncs");
+  const auto in = make_samples(240);
+  {
+    SessionWriterOptions o;
+    o.sync_interval = 0.05;
+    SessionWriter w(path, make_meta(), default_rig(), o);
+    // The header's sync is asked for at once and done off this thread.
+    for (int i = 0; i < 400 && w.syncs() == 0; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    CHECK(w.syncs() == 1);
+    // Nothing written since: nothing to sync, however long we wait.
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    CHECK(w.syncs() == 1);
+    // Data in 0.1 s chunks over about 0.5 s of wall time: several periodic syncs.
+    const auto t0 = std::chrono::steady_clock::now();
+    for (size_t i = 0; i < in.size(); ++i) {
+      w.write(in[i]);
+      if (i % (16 * 24) == 0) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const uint64_t periodic = w.syncs() - 1;
+    CHECK(periodic >= 2);
+    CHECK(double(periodic) <= wall / 0.05 + 1);  // never more often than asked
+    const uint64_t before_close = w.syncs();
+    w.close();
+    CHECK(w.syncs() >= before_close + 1);  // close makes the last chunk durable itself
+  }
+  SessionWriterOptions off;
+  off.sync_interval = 0;
+  SessionWriter w(path, make_meta(), default_rig(), off);
+  w.write(in);
+  w.close();
+  CHECK(w.syncs() == 0);
+  auto rs = read_session(path);
+  REQUIRE(rs.ok());
+  CHECK(rs->session.samples.size() == in.size());
 }
 
 TEST_CASE("annotations are appended and removed without rewriting samples") {

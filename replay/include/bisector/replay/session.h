@@ -126,7 +126,8 @@ Result<ReadSession> read_session_from_memory(std::string_view bytes, const std::
 /// Writer tunables.
 struct SessionWriterOptions {
   double flush_interval = 0.1;  ///< s of sample (host) time per chunk
-  /// s of wall time between fdatasync() calls (also after the header and at close);
+  /// s of wall time between fdatasync() calls (also after the header and at close), made by
+  /// a thread of the writer's own so that write() never waits for the disk;
   /// <= 0: never (the OS writes back when it likes; a power cut may lose more than a chunk).
   double sync_interval = 1.0;
   size_t max_chunk_samples = 65536;  ///< a chunk is written when this full, whatever the time
@@ -134,7 +135,8 @@ struct SessionWriterOptions {
 
 /// Writes a session incrementally. Samples are buffered into chunks; a chunk is written
 /// (one write(2) of the whole record) when it holds `flush_interval` seconds of data
-/// (default 0.1 s) or on flush(), so a crash loses at most the last chunk.
+/// (default 0.1 s) or on flush(), so a crash loses at most the last chunk. Not thread-safe:
+/// one thread writes (the writer's own sync thread only ever calls fdatasync).
 class SessionWriter {
  public:
   /// Creates (truncates) `path` and writes the header. Throws BisectorError on failure.
@@ -157,6 +159,8 @@ class SessionWriter {
   /// Samples handed to write() so far, and how many of them are already in the file.
   uint64_t samples_written() const;
   uint64_t samples_flushed() const;
+  /// fdatasync() calls made so far (header, periodic, close).
+  uint64_t syncs() const;
   const std::string& path() const;
 
  private:
