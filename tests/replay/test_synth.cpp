@@ -198,8 +198,9 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
   INFO("worst penetration in " << worst_pen_clip << ", worst hold gap in " << worst_hold_clip);
   CHECK(worst_joint < 0.012);   // 1 mm noise, 4 mm distortion bias (ok-flagged samples only)
   CHECK(worst_foot < 0.01);     // no foot more than 1 cm below the floor
-  // KNOWN FAILURE (reported, not fixed in time): one broom clip lets a holding hand lose the
-  // stick (gap 0.5 m, clip_103 with seed 1). Kept visible as a non-failing check.
+  // KNOWN FAILURE (reported, not fixed in time): holding hands left short of their grasps in
+  // the broom and hoop picks and put-downs (up to 0.5 m, clip_103-106 and 134-143 with seed
+  // 1) and the broom ride (4.6 cm); docs/synthetic-dataset.md lists them. Non-failing check.
   CHECK_NOFAIL(worst_hold < 0.03);  // held object within 3 cm of its holders
   CHECK(worst_rest < 1e-9);     // an object at rest does not move
   // KNOWN FAILURE (reported): the rifle's support hand reaches 2.2 cm into the receiver in
