@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
 # README command 2: builds and runs every test.
 #  1. an AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/) runs the tests, except
-#     those labelled "slow" (whole-dataset checks). NOT YET GATING: it was not verified before
-#     this submission, so its result is printed but does not fail the run (BISECTOR_ASAN_GATING=1
-#     makes it gate);
+#     those labelled "slow" (whole-dataset checks); this one gates (BISECTOR_ASAN_GATING=0 only
+#     prints its result);
 #  2. the fuzz targets, built with clang (build-fuzz/) and run 15 s each from their committed
 #     seeds; this one gates (BISECTOR_CI_FUZZ=0 skips it);
 #  3. the normal build (build/) runs every test; this one gates.
@@ -28,7 +27,7 @@ if [ "${1:-}" != "--quick" ]; then
   fi
   if [ $asan_ok = 0 ]; then
     echo "!! the sanitizer pass FAILED (see above)"
-    [ "${BISECTOR_ASAN_GATING:-0}" = 1 ] && exit 1
+    [ "${BISECTOR_ASAN_GATING:-1}" = 1 ] && exit 1
   fi
 
   if [ "${BISECTOR_CI_FUZZ:-1}" = 1 ] && command -v clang++ >/dev/null; then
