@@ -128,29 +128,27 @@ void report(benchmark::State& state, const RunFigures& x, double feature_rate) {
   state.counters["latency_vs_truth_s"] = x.score.median_latency;
 }
 
-// Real time as a live device, features at `rate` Hz.
-void BM_LiveFactor1(benchmark::State& state) {
-  const double rate = static_cast<double>(state.range(0));
+// range(0) = 1: real time as a live device; 0: as fast as possible (the replay waits for the
+// consumer: nothing dropped). range(1): the feature rate, Hz.
+void BM_Live(benchmark::State& state) {
+  const bool realtime = state.range(0) != 0;
+  const double rate = static_cast<double>(state.range(1));
   fixture();
   for (auto _ : state) {
-    auto x = run(1.0, true, rate);
+    auto x = run(realtime ? 1.0 : 0.0, realtime, rate);
     report(state, x, rate);
-    g_runs["factor 1, live, " + std::to_string(int(rate)) + " Hz"] = std::move(x);
+    g_runs[(realtime ? "factor 1, live, " : "factor 0, ") + std::to_string(int(rate)) + " Hz"] = std::move(x);
   }
 }
-BENCHMARK(BM_LiveFactor1)->Arg(10)->Arg(30)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-
-// As fast as possible (replay waits for the consumer: nothing dropped).
-void BM_Factor0(benchmark::State& state) {
-  const double rate = static_cast<double>(state.range(0));
-  fixture();
-  for (auto _ : state) {
-    auto x = run(0.0, false, rate);
-    report(state, x, rate);
-    g_runs["factor 0, " + std::to_string(int(rate)) + " Hz"] = std::move(x);
-  }
-}
-BENCHMARK(BM_Factor0)->Arg(10)->Arg(30)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Live)
+    ->ArgNames({"realtime", "rate"})
+    ->Args({1, 10})
+    ->Args({1, 30})
+    ->Args({0, 10})
+    ->Args({0, 30})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 }  // namespace
 
