@@ -13,6 +13,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include <thread>
 
 #include <sys/socket.h>
@@ -67,7 +69,13 @@ TEST_CASE("can: 16 sensors at 240 Hz through the socket read path") {
   REQUIRE(
       collect(*r.src, all, 5.0, [](const SampleBatch& b) { return b.samples.size() >= 16 * 120; }));
   REQUIRE(!all.events.empty());
-  CHECK(all.events[0].kind == Kind::connected);
+  // The first event that is not a note: the hub's node-state heartbeat ("hub node 1:
+  // operational", an info) may arrive in a read before the first sync, which is what makes
+  // the source announce the connection.
+  const auto first = std::find_if(all.events.begin(), all.events.end(),
+                                  [](const SourceEvent& e) { return e.kind != Kind::info; });
+  REQUIRE(first != all.events.end());
+  CHECK(first->kind == Kind::connected);
   const auto motion = emulators::default_motion();
   for (const auto& s : all.samples) {
     REQUIRE(s.sensor_id < 16);
