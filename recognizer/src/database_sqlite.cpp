@@ -596,6 +596,7 @@ Result<DatabaseInfo> Database::info() {
     if (s.rc() != SQLITE_DONE) return impl_->err("cannot summarise key-frames");
   }
   {
+    std::optional<double> index_rate;
     Stmt s(impl_->db, "SELECT key, value FROM meta ORDER BY key");
     while (s.step() == SQLITE_ROW) {
       const std::string key = s.text(0), value = s.text(1);
@@ -606,14 +607,16 @@ Result<DatabaseInfo> Database::info() {
         // "threshold@<object>.<class>": the class is after the last dot (objects have none).
         const size_t dot = key.rfind('.');
         out.object_thresholds[key.substr(10, dot - 10)][key.substr(dot + 1)] = v;
-      } else if (key.rfind("index.", 0) == 0 && key.size() > 19 &&
-                 key.compare(key.size() - 13, 13, ".feature_rate") == 0) {
-        out.methods[key.substr(6, key.size() - 19)].feature_rate = v;
+      } else if (key == "index.feature_rate") {
+        // One rate for the whole database (the indexer refuses to mix them): every method's.
+        index_rate = v;
       } else if (key != "schema_version") {
         out.meta[key] = value;
       }
     }
     if (s.rc() != SQLITE_DONE) return impl_->err("cannot read meta");
+    if (index_rate)
+      for (auto& [name, m] : out.methods) m.feature_rate = *index_rate;
   }
   // A rate recorded for a method whose clips are all gone says nothing about the database.
   for (auto it = out.methods.begin(); it != out.methods.end();)

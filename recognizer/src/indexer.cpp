@@ -10,7 +10,6 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <thread>
 
@@ -289,15 +288,6 @@ IndexReport index_sessions(Database& db, const std::vector<std::string>& files,
     } catch (const std::exception& e) {
       fail(path, *hash, e.what());
     }
-  }
-  // Which rate the stored key-frames were selected at (`bisector info` shows it): the run's,
-  // for every method it indexed sessions with.
-  if (rep.indexed > 0) {
-    char rate[32];
-    std::snprintf(rate, sizeof rate, "%.17g", effective_rate(opts));
-    for (const auto* m : mptr)
-      if (auto st = db.set_meta("index." + m->name() + ".feature_rate", rate); !st.ok())
-        rep.problems.push_back("could not record the feature rate: " + st.error().to_string());
   }
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
