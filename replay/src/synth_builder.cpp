@@ -11,12 +11,6 @@ namespace {
 using Eigen::Vector3d;
 using Eigen::Vector4d;
 
-double wrap_pi(double a) {
-  while (a > M_PI) a -= 2 * M_PI;
-  while (a < -M_PI) a += 2 * M_PI;
-  return a;
-}
-
 }  // namespace
 
 ScriptBuilder::ScriptBuilder(const RigConfig& rig, const Vector3d& heading, double speed)
@@ -47,16 +41,21 @@ UpperKey ScriptBuilder::standing() const {
   return k;
 }
 
-Vector3d ScriptBuilder::shoulder(const UpperKey& k, int side) const {
-  // The same torso construction as solve(), without the limbs.
+std::array<Pose, 2> ScriptBuilder::head_and_torso(const UpperKey& k) const {
+  // The same torso construction as solve(), without the arms.
   Script probe;
   probe.rig = s_.rig;
   probe.heading.key(0, heading_);
   probe.pelvis.key(0, k.pelvis);
   probe.spine.key(0, k.spine);
+  probe.head_pitch.key(0, k.head);
   for (int i = 0; i < 2; ++i) probe.feet[i].key(0, foot_[i]);
   const FrameTruth f = solve(probe, 0);
-  const Pose& torso = f.bones[static_cast<int>(Bone::torso)];
+  return {f.bones[static_cast<int>(Bone::head)], f.bones[static_cast<int>(Bone::torso)]};
+}
+
+Vector3d ScriptBuilder::shoulder(const UpperKey& k, int side) const {
+  const Pose torso = head_and_torso(k)[1];
   const double sign = side == kLeft ? 1.0 : -1.0;
   return torso.apply(Vector3d(sign * rig().skeleton.shoulder_half_width,
                               rig().bone(Bone::torso).length - rig().skeleton.shoulder_drop, 0));
@@ -241,16 +240,18 @@ ScriptBuilder::WalkResult ScriptBuilder::walk(const Vector3d& target_in, double 
     foot_[side] = to;
     foot_u[side] = nu;
     // The pelvis sits over the middle of the feet, lower for long strides, and sways
-    // towards the standing foot while the other swings.
+    // towards the standing foot while the other swings. A body walking bent over (pushing)
+    // keeps its pelvis that much lower.
     const double mid_u = 0.5 * (foot_u[0] + foot_u[1]);
     const double stride = std::abs(foot_u[0] - foot_u[1]);
     const double reach = 0.985 * leg;
     const double z_land = std::min(stand_z_ - 0.01, ankle_z_ + std::sqrt(std::max(0.0, reach * reach - 0.25 * stride * stride)));
     UpperKey k_mid = cur_, k_land = cur_;
     const double sway = (side == kLeft ? -1.0 : 1.0) * 0.02;
+    const double lowered = std::min(0.0, cur_.pelvis.z() - stand_z_);
     k_mid.pelvis.y() += sway;
-    k_mid.pelvis.z() = std::min(stand_z_, z_land + 0.01);
-    k_land.pelvis.z() = z_land;
+    k_mid.pelvis.z() = std::min(stand_z_, z_land + 0.01) + lowered;
+    k_land.pelvis.z() = z_land + lowered;
     if (swing_arms && k + 1 < plan.size()) {
       for (int a = 0; a < 2; ++a) {
         if (cur_.hand[a].w > 0) continue;

@@ -9,6 +9,13 @@
 
 namespace bisector::replay::synth {
 
+/// An angle wrapped to [-pi, pi].
+inline double wrap_pi(double a) {
+  while (a > M_PI) a -= 2 * M_PI;
+  while (a < -M_PI) a += 2 * M_PI;
+  return a;
+}
+
 /// One hand in a key pose: `free` is the wrist offset from the shoulder (heading axes) used
 /// with weight 1 - w; `pos`/`rot` the wrist pose in the heading frame used with weight w.
 struct HandKey {
@@ -49,6 +56,8 @@ class ScriptBuilder {
   double ankle_z() const { return ankle_z_; }
   /// Shoulder position (world) for an upper pose at the current heading.
   Eigen::Vector3d shoulder(const UpperKey& k, int side) const;
+  /// The head and torso (world) for an upper pose at the current heading and feet.
+  std::array<Pose, 2> head_and_torso(const UpperKey& k) const;
   double arm_reach() const;
 
   /// The pose being edited; key() records it.

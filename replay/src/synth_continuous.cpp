@@ -22,14 +22,73 @@ double yaw_of(const Pose& p) {
   return std::atan2(r(1, 0), r(0, 0));
 }
 
-}  // namespace
+using Eigen::Vector2d;
 
-SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
+// Distance from `c` to the segment a-b.
+double segment_distance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
+  const Vector2d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double t = l2 > 1e-12 ? std::clamp((c - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - c).norm();
+}
+
+// Walks to the stance `target` (x, y, yaw) without passing through the object, which keeps a
+// disc of radius `keep` around `centre` clear of the body: out of the disc first if inside it
+// (turning away from the object), round the disc by a waypoint if the way crosses it, to a
+// point `behind` m behind the stance, then straight up to the stance. Each leg faces its
+// direction of travel (turning on the spot first where the turn is large).
+void walk_around(ScriptBuilder& b, const Vector3d& target, const Vector2d& centre, double keep,
+                 double behind) {
+  auto leg = [&](const Vector2d& to) {
+    const Vector3d h = b.heading();
+    const Vector2d d = to - h.head<2>();
+    if (d.norm() < 0.03) return;
+    const double yaw = std::atan2(d.y(), d.x());
+    if (std::abs(wrap_pi(yaw - h.z())) > M_PI / 2) b.walk(Vector3d(h.x(), h.y(), yaw));
+    b.walk(Vector3d(to.x(), to.y(), yaw));
+  };
+  const Vector2d stance = target.head<2>();
+  const Vector2d facing(std::cos(target.z()), std::sin(target.z()));
+  const Vector2d via = stance - facing * behind;
+  Vector2d here = b.heading().head<2>();
+  // Straight there if the way never comes closer to the object than the stance itself (the
+  // object was pushed ahead, or the stance is on this side).
+  if (segment_distance(here, stance, centre) >= (stance - centre).norm() - 0.02) {
+    leg(stance);
+    b.walk(target);
+    return;
+  }
+  if ((here - centre).norm() < keep) {
+    Vector2d out = here - centre;
+    if (out.norm() < 1e-6) out = -facing;
+    here = centre + out.normalized() * (keep + 0.05);
+    leg(here);
+  }
+  if (segment_distance(here, via, centre) < keep) {
+    // Round the side of the disc the straight way passes nearer to.
+    const Vector2d d = (via - here).normalized();
+    Vector2d n(-d.y(), d.x());
+    if (n.dot(centre - here) > 0) n = -n;
+    for (double k = 1.1; k < 4.0; k *= 1.2) {
+      const Vector2d w = centre + n * keep * k;
+      if (segment_distance(here, w, centre) >= keep && segment_distance(w, via, centre) >= keep) {
+        leg(w);
+        break;
+      }
+    }
+  }
+  leg(via);
+  leg(stance);
+  b.walk(target);
+}
+
+// One plan of continuous session k; `clearance` (m) widens the room kept around the object.
+Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, ClipSpec& spec) {
   Rng rng(mix_seed(opts.seed, 900 + k));
   const auto& names = object_names();
   const std::string object = !opts.object.empty() ? opts.object : names[(k * 5 + 3) % names.size()];
   const ObjectModel& obj = object_model(object);
-  ClipSpec spec;
+  spec = ClipSpec{};
   spec.id = fmt::format("continuous_{}", k);
   spec.object = object;
   spec.subject.name = fmt::format("C{:02d}", k + 1);
@@ -43,6 +102,7 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
   ScriptBuilder b(rig, Vector3d(0, 0, 0), spec.speed);
   MotionCtx c{b, obj, spec, rng};
   c.dom = spec.subject.left_handed ? kLeft : kRight;
+  c.slack = 0.4 * clearance;  // as simulate_clip: 4 cm more room per retry
   c.obj_world = Pose{Vector3d(1.6, 0.0, 0.0), Eigen::Quaterniond::Identity()};
   ObjectPhase rest;
   rest.mode = ObjectPhase::Mode::rest;
@@ -71,6 +131,10 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
   }
   if (object == "table" || object == "chair")  // heavy: mostly not carried about
     at_rest.push_back(at_rest.back());
+  // The room kept around the object while walking: its footprint, the body's half width and
+  // a margin.
+  const double keep = obj.half_extent.head<2>().norm() + rig.skeleton.shoulder_half_width +
+                      rig.bone(Bone::left_upper_arm).radius + 0.10 + clearance;
   for (int i = 0; i < opts.interactions; ++i) {
     c.spec.amplitude = rng.uniform(0.85, 1.15);
     c.spec.two_hands = rng.chance(0.6);
@@ -89,31 +153,49 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
       Pose rel_flat = rel;
       rel_flat.position.z() = 0;
       const Pose stance = c.obj_world * rel_flat.inverse();
-      const double yaw = yaw_of(stance);
-      const Vector3d target(stance.position.x(), stance.position.y(), yaw);
-      // Go round the object rather than through it: first to a point beside the stance.
-      const Vector3d h = b.heading();
-      const Eigen::Vector2d to_obj = (c.obj_world.position - Vector3d(h.x(), h.y(), 0)).head<2>();
-      const Eigen::Vector2d to_st = (target - h).head<2>();
-      if (to_st.norm() > to_obj.norm()) {
-        const Eigen::Vector2d side(-to_obj.y(), to_obj.x());
-        const Eigen::Vector2d via = c.obj_world.position.head<2>() +
-                                    side.normalized() * (obj.half_extent.head<2>().norm() + 0.7);
-        b.walk(Vector3d(via.x(), via.y(), std::atan2(target.y() - via.y(), target.x() - via.x())));
-      }
-      b.walk(target);
+      const Vector3d target(stance.position.x(), stance.position.y(), yaw_of(stance));
+      walk_around(b, target, c.obj_world.position.head<2>(), keep, 0.6);
       b.hold(0.2);
       mv.perform(c);
     }
     b.hold(rng.uniform(0.5, 1.5));
   }
-  Script s = b.finish(0.5);
+  return b.finish(0.5);
+}
+
+}  // namespace
+
+SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
+  // Plan, check for interpenetration on a coarse grid of frames, retry with more room (as
+  // simulate_clip does).
+  ClipSpec spec;
+  std::optional<Script> best;
+  double best_pen = 1e9;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    ClipSpec sp;
+    Script s = plan_continuous(opts, k, 0.1 * attempt, sp);
+    const ObjectModel& obj = object_model(sp.object);
+    double pen = 0;
+    for (double t = 0; t <= s.duration; t += 1.0 / 30) pen = std::max(pen, body_penetration(s.rig, obj, solve(s, t)));
+    if (pen < best_pen) {
+      best_pen = pen;
+      best = std::move(s);
+      spec = sp;
+    }
+    if (pen < 0.012) break;
+  }
+  const Script& s = *best;
+  const RigConfig& rig = s.rig;
+  const std::string& object = spec.object;
+  const ObjectModel& obj = object_model(object);
   SynthClip clip;
   clip.spec = spec;
   const int n = static_cast<int>(std::floor(s.duration * spec.rate)) + 1;
   for (int i = 0; i < n; ++i) clip.truth.push_back(solve(s, i / spec.rate));
-  for (const FrameTruth& f : clip.truth)
+  for (const FrameTruth& f : clip.truth) {
     clip.max_penetration = std::max(clip.max_penetration, body_penetration(rig, obj, f));
+    clip.max_grip_miss = std::max(clip.max_grip_miss, f.grip_miss);
+  }
   Session& ses = clip.session;
   ses.format_version = kSessionFormatVersion;
   ses.rig = rig;

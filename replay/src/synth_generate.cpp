@@ -100,6 +100,7 @@ SynthClip simulate_clip(const ClipSpec& spec) {
   const Script& s = *best;
   clip.truth = solve_all(s, spec.rate);
   clip.max_penetration = best_pen;
+  for (const FrameTruth& f : clip.truth) clip.max_grip_miss = std::max(clip.max_grip_miss, f.grip_miss);
 
   Session& ses = clip.session;
   ses.format_version = kSessionFormatVersion;

@@ -46,10 +46,16 @@ std::optional<Grasp> ray_hit(const ObjectModel& m, const Pose& obj, const Eigen:
                              const Eigen::Vector3d& dir, double max_dist = 2.0);
 /// Extent of the object's footprint along the stance's forward axis for a relative yaw.
 double depth_along(const ObjectModel& m, double spin);
-/// An upper-body pose (pelvis lowered, back bent) from which the wrists reach `targets`.
-UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat);
+/// An upper-body pose (pelvis lowered, back bent) from which the wrists reach `targets`
+/// within `frac` of the arm's reach, keeping the head and torso out of the object where it
+/// will be (`object_at`, world).
+UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat,
+                    const Pose& object_at, double frac = 0.93);
 /// The hands' grasp poses (hand-in-object) for a pick, per the spec and the object.
 std::array<std::optional<Pose>, 2> grasp_hands(MotionCtx& c, bool two);
+/// How far left of the object's origin the hands' grasps are centred, in the stance frame of
+/// an object turned by `spin` (0 for grasps symmetric about the origin).
+double grasp_centre_left(const std::array<std::optional<Pose>, 2>& hio, double spin);
 /// Where a held object goes in front of the body (world pose at the current heading).
 Pose carry_front_pose(MotionCtx& c);
 /// Puts the object in the hands at `obj` at the current time, as the first object phase.
@@ -65,6 +71,9 @@ void do_pick(MotionCtx& c, bool two, bool lift_to_carry = true);
 void do_place(MotionCtx& c, const Pose& target);
 /// Object pose of the stance frame at forward distance `fwd`, side offset, height, yaw.
 Pose stance_object(double fwd, double left, double z, double yaw);
+/// The broom with its stick end at `end` and its head towards `toward` (its +X), level
+/// across (its +Y horizontal).
+Pose broom_along(const Eigen::Vector3d& end, const Eigen::Vector3d& toward);
 double body_radius(const RigConfig& rig);
 
 }  // namespace bisector::replay::synth

@@ -33,10 +33,14 @@ double foot_reach(const RigConfig& rig) {
   return rig.bone(Bone::left_foot).length + rig.bone(Bone::left_foot).radius;
 }
 
-Pose place_floor(MotionCtx& c, double gap) {
-  c.spin = spin_for(c, designed_spin(c.obj.name));
+// The object on the floor in front of the stance. For a pick or a put-down (`grasped`), the
+// hands' grasps are centred in front of the body.
+Pose place_floor(MotionCtx& c, double gap, bool grasped = false) {
+  // A held object keeps its yaw relative to the body (the hands' grasps depend on it).
+  if (!c.held) c.spin = spin_for(c, designed_spin(c.obj.name));
   const double fwd = depth_along(c.obj, c.spin) + gap + c.slack + foot_reach(c.b.rig());
-  return stance_object(fwd, c.spec.object_offset, 0.0, c.spin);
+  const double centre = grasped ? grasp_centre_left(c.held ? c.hio : grasp_hands(c, c.spec.two_hands), c.spin) : 0.0;
+  return stance_object(fwd, c.spec.object_offset - centre, 0.0, c.spin);
 }
 
 constexpr double kTableHeight = 0.73;
@@ -95,14 +99,7 @@ Pose sweep_pose(MotionCtx& c, double angle) {
   const double sign = c.dom == kLeft ? -1.0 : 1.0;
   const Vector3d end(0.30, sign * 0.20, b.stand_height() + 0.10);  // stick end, heading frame
   const Vector3d head(0.75 * c.spec.amplitude + 0.1, -sign * 0.05, 0.0);
-  const Vector3d x = (head - end).normalized();
-  const Vector3d y = Vector3d::UnitZ().cross(x).normalized();
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = y;
-  r.col(2) = x.cross(y);
-  Pose obj{Vector3d::Zero(), Quaterniond(r)};
-  obj.position = end - obj.orientation * Vector3d(-0.66, 0, 0.035);
+  Pose obj = broom_along(end, head);
   // Drop it so the bristles touch the floor.
   const double lowest = obj.apply(Vector3d(0.61, 0, 0.0)).z();
   obj.position.z() -= lowest - 0.002;
@@ -295,7 +292,7 @@ void perform_aim(MotionCtx& c) {
     b.object_to(aim_pose(c, deg(c.rng.uniform(-2.0, 2.0))), c.hio);
     b.key(0.35);
   }
-  b.pose().spine = Vector3d::Zero();
+  b.pose().spine = Vector3d(0, 0, rifle ? -sign * deg(25) : 0.0);
   b.pose().head = 0.05;
   b.object_to(low, c.hio);
   b.key(0.7);
@@ -306,13 +303,42 @@ void setup_aim(MotionCtx& c) {
   c.spin = spin_for(c, designed_spin(c.obj.name));
   const bool rifle = c.obj.name == "rifle";
   c.hio = grasp_hands(c, rifle || c.spec.two_hands);
-  // Low ready: the aim pose lowered and pointed at the floor ahead.
-  const Pose H = c.b.heading_frame();
+  if (rifle) {
+    // The support hand under the forend, as far forward as it comfortably reaches (within
+    // 90 % of the arm) with the butt at the shoulder: closer to the grip for short arms.
+    ScriptBuilder& b = c.b;
+    const int sup = 1 - c.dom;
+    const double sign = c.dom == kLeft ? -1.0 : 1.0;
+    // A rifle shooter stands bladed: the torso turned (support shoulder forward) throughout.
+    b.pose().spine = Vector3d(deg(4), 0, -sign * deg(25));  // as perform_aim has it
+    const Pose aim = aim_pose(c, 0.0);
+    const Vector3d shoulder = b.shoulder(b.pose(), sup);
+    b.pose().spine = Vector3d(0, 0, -sign * deg(25));
+    const Grasp g0 = grasp_for(c.obj, true, sup, c.spec.subject.left_handed);
+    for (int i = 0; i <= 12; ++i) {
+      Grasp g = g0;
+      g.point.x() -= 0.01 * i;  // the gun's axis is +X at rest and in use
+      c.hio[sup] = hand_in_object(g, sup, b.rig());
+      if (((aim * *c.hio[sup]).position - shoulder).norm() <= 0.9 * b.arm_reach()) break;
+    }
+  }
+  // Low ready: the aim pose lowered and pointed at the floor ahead, by 40 degrees or as much
+  // less as keeps the hands within reach (90 %) of the standing shoulders.
+  ScriptBuilder& b = c.b;
+  const Pose H = b.heading_frame();
   const Pose aim = aim_pose(c, 0.0);
-  const Pose pivot = H * Pose{Vector3d(0, 0, c.b.stand_height() + 0.3), Quaterniond::Identity()};
+  const Pose pivot = H * Pose{Vector3d(0, 0, b.stand_height() + 0.3), Quaterniond::Identity()};
   const Vector3d lat_axis = H.orientation * Vector3d::UnitY();
-  const Quaterniond down(AngleAxisd(deg(40), lat_axis));
-  const Pose low{pivot.position + down * (aim.position - pivot.position), down * aim.orientation};
+  Pose low;
+  for (int i = 0; i <= 8; ++i) {
+    const Quaterniond down(AngleAxisd(deg(40 - 5 * i), lat_axis));
+    low = Pose{pivot.position + down * (aim.position - pivot.position), down * aim.orientation};
+    bool reached = true;
+    for (int s = 0; s < 2; ++s)
+      if (c.hio[s] && ((low * *c.hio[s]).position - b.shoulder(b.pose(), s)).norm() > 0.9 * b.arm_reach())
+        reached = false;
+    if (reached) break;
+  }
   start_held(c, low, c.hio);
 }
 
@@ -345,7 +371,7 @@ const MotionVariant& motion_variant(const std::string& name) {
   static const std::vector<MotionVariant>* all = [] {
     auto* v = new std::vector<MotionVariant>;
     v->push_back({"pick_floor", InteractionClass::pick_up, false,
-                  [](MotionCtx& c) { return place_floor(c, c.spec.squat ? 0.16 : 0.07); }, {},
+                  [](MotionCtx& c) { return place_floor(c, c.spec.squat ? 0.16 : 0.07, true); }, {},
                   [](MotionCtx& c) {
                     const double t0 = c.b.now();
                     do_pick(c, c.spec.two_hands);
@@ -368,7 +394,7 @@ const MotionVariant& motion_variant(const std::string& name) {
                     ScriptBuilder& b = c.b;
                     const double gap = c.spec.squat ? 0.16 : 0.07;
                     const Pose target = b.heading_frame() *
-                                        place_floor(c, gap);
+                                        place_floor(c, gap, true);
                     const double t0 = b.now();
                     do_place(c, target);
                     b.segment("put_down", t0, b.now(), "floor");

@@ -44,7 +44,20 @@ Pose stance_object(double fwd, double left, double z, double yaw) {
   return {Vector3d(fwd, left, z), Quaterniond(AngleAxisd(yaw, Vector3d::UnitZ()))};
 }
 
-UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat) {
+Pose broom_along(const Vector3d& end, const Vector3d& toward) {
+  const Vector3d x = (toward - end).normalized();
+  const Vector3d y = Vector3d::UnitZ().cross(x).normalized();
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = x.cross(y);
+  Pose obj{Vector3d::Zero(), Quaterniond(r)};
+  obj.position = end - obj.orientation * Vector3d(-0.66, 0, 0.035);  // the stick's end
+  return obj;
+}
+
+UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat,
+                    const Pose& object_at, double frac) {
   ScriptBuilder& b = c.b;
   const double stand = b.stand_height(), ankle = b.ankle_z();
   const double leg = b.rig().bone(Bone::left_thigh).length + b.rig().bone(Bone::left_shin).length;
@@ -52,42 +65,78 @@ UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targe
   UpperKey best = b.standing();
   best.hand = b.pose().hand;
   double best_excess = 1e9;
-  for (int i = 0; i <= 40; ++i) {
-    const double q = i / 40.0;
-    UpperKey k = best;
-    if (squat) {
-      k.pelvis = Vector3d(-0.10 * q, 0, stand - 0.02 - q * (stand - ankle - 0.36 * leg));
-      k.spine = Vector3d((10 + 45 * q) * M_PI / 180, 0, 0);
-    } else {
-      const double bend = 115 * q * M_PI / 180;
-      k.pelvis = Vector3d(-0.14 * std::sin(bend), 0, stand - 0.02 - 0.10 * q);
-      k.spine = Vector3d(bend, 0, 0);
-    }
-    k.head = 0.15 + 0.35 * q;
-    double excess = 0;
-    for (const auto& [side, w] : targets) {
-      const double d = (w.position - b.shoulder(k, side)).norm();
-      excess = std::max(excess, d - 0.93 * reach);
-    }
-    if (excess <= 0) return k;
-    if (excess < best_excess) {
-      best_excess = excess;
-      best = k;
+  auto clear_of_object = [&](const UpperKey& k) {
+    FrameTruth f;
+    const auto ht = b.head_and_torso(k);
+    f.bones[static_cast<int>(Bone::head)] = ht[0];
+    f.bones[static_cast<int>(Bone::torso)] = ht[1];
+    f.object = object_at;
+    return bone_penetration(b.rig(), c.obj, f, Bone::head) < 0.005 &&
+           bone_penetration(b.rig(), c.obj, f, Bone::torso) < 0.005;
+  };
+  // The least effort that brings every wrist target within `frac` of the arm's reach: first
+  // the plain bend (or squat) deepened step by step; if that is not enough, with more effort
+  // (`e`): a bend with the knees giving and the hips less far back, a squat leaning further
+  // forward over the knees.
+  for (int ie = 0; ie <= 4; ++ie) {
+    const double e = ie / 4.0;
+    for (int i = 0; i <= 40; ++i) {
+      const double q = i / 40.0;
+      UpperKey k = best;
+      if (squat) {
+        k.pelvis = Vector3d(-0.10 * q + 0.10 * e * q, 0, stand - 0.02 - q * (stand - ankle - 0.36 * leg));
+        k.spine = Vector3d((10 + 45 * q + 25 * e * q) * M_PI / 180, 0, 0);
+      } else {
+        const double bend = 115 * q * M_PI / 180;
+        k.pelvis = Vector3d(-0.14 * std::sin(bend) * (1 - 0.5 * e), 0, stand - 0.02 - 0.10 * q - 0.22 * leg * e * q);
+        k.spine = Vector3d(bend, 0, 0);
+      }
+      k.head = 0.15 + 0.35 * q;
+      double excess = 0;
+      for (const auto& [side, w] : targets) {
+        const double d = (w.position - b.shoulder(k, side)).norm();
+        excess = std::max(excess, d - frac * reach);
+      }
+      if (!clear_of_object(k)) continue;  // bent over onto the object: no good
+      if (excess <= 0) return k;
+      if (excess < best_excess) {
+        best_excess = excess;
+        best = k;
+      }
     }
   }
   return best;
 }
 
 std::array<std::optional<Pose>, 2> grasp_hands(MotionCtx& c, bool two) {
-  two = (two && !c.obj.one_handed_only) || c.obj.two_handed_only;
-  if (c.obj.name == "rifle" && c.spec.variant != "aim") two = false;  // carried by the grip
   std::array<std::optional<Pose>, 2> hio;
+  // A gun not being aimed is held by one hand from above (it lies on its side at rest).
+  if (c.obj.lift && c.spec.variant != "aim") {
+    hio[c.dom] = hand_in_object(*c.obj.lift, c.dom, c.b.rig());
+    return hio;
+  }
+  two = (two && !c.obj.one_handed_only) || c.obj.two_handed_only;
   const bool lefty = c.spec.subject.left_handed;
+  // The grasps turn with the object only by a turn that maps it onto itself (any angle for
+  // round objects, a half turn for two-fold ones): an object without symmetry (broom, guns)
+  // lies the way its grasps were designed for, and turning them would take them off it.
+  const double turn = c.obj.symmetry == 1 ? 0.0 : c.spin;
   for (int side = 0; side < 2; ++side) {
     if (!two && side != c.dom) continue;
-    hio[side] = hand_in_object(grasp_for(c.obj, two, side, lefty, c.spin), side, c.b.rig());
+    hio[side] = hand_in_object(grasp_for(c.obj, two, side, lefty, turn), side, c.b.rig());
   }
   return hio;
+}
+
+double grasp_centre_left(const std::array<std::optional<Pose>, 2>& hio, double spin) {
+  double sum = 0;
+  int n = 0;
+  for (const auto& h : hio)
+    if (h) {
+      sum += (AngleAxisd(spin, Vector3d::UnitZ()) * h->position).y();
+      ++n;
+    }
+  return n ? sum / n : 0.0;
 }
 
 Pose carry_front_pose(MotionCtx& c) {
@@ -97,7 +146,9 @@ Pose carry_front_pose(MotionCtx& c) {
   const double depth = depth_along(c.obj, c.spin);
   const double reach = b.arm_reach();
   const int n_hands = (c.hio[0] ? 1 : 0) + (c.hio[1] ? 1 : 0);
-  const double side = n_hands == 2 ? 0.0 : (c.dom == kLeft ? 0.10 : -0.10);
+  // The hands in front of their own shoulders: one hand a little to its side, two hands
+  // centred (grasps need not be symmetric about the object's origin: the broom's are not).
+  const double side = (n_hands == 2 ? 0.0 : (c.dom == kLeft ? 0.10 : -0.10)) - grasp_centre_left(c.hio, c.spin);
   double gz = 0;
   for (int s = 0; s < 2; ++s)
     if (c.hio[s]) gz = std::max(gz, c.hio[s]->position.z());
@@ -153,6 +204,7 @@ void attach(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, ObjectS
   ObjectPhase p;
   p.mode = ObjectPhase::Mode::attached;
   p.bone = hand_bone(c.carrier);
+  p.carrier_grasp = hio[c.carrier];
   for (int s = 0; s < 2; ++s) {
     if (!hio[s]) continue;
     p.holders |= holder_bit(hand_bone(s));
@@ -192,7 +244,7 @@ void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
   for (int s = 0; s < 2; ++s)
     if (hio[s]) targets.push_back({s, c.obj_world * *hio[s]});
   const bool squat = c.spec.squat;
-  UpperKey rp = reach_pose(c, targets, squat);
+  UpperKey rp = reach_pose(c, targets, squat, c.obj_world);
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
   rp.hand = b.pose().hand;
   b.pose() = rp;
@@ -220,7 +272,7 @@ void do_place(MotionCtx& c, const Pose& target) {
   for (int s = 0; s < 2; ++s)
     if (hio[s]) targets.push_back({s, target * *hio[s]});
   const bool squat = c.spec.squat;
-  UpperKey rp = reach_pose(c, targets, squat);
+  UpperKey rp = reach_pose(c, targets, squat, target);
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
   rp.hand = b.pose().hand;
   b.pose() = rp;

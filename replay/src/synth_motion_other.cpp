@@ -108,12 +108,15 @@ std::array<std::optional<Pose>, 2> contact_hands(MotionCtx& c, bool top, double 
   return hio;
 }
 
-void reach_to(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, double extra_bend) {
+// Hands to the contacts; `frac` of the arm's reach at most (less leaves room for the walk's
+// sway when pushing).
+void reach_to(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, double extra_bend,
+              double frac = 0.93) {
   ScriptBuilder& b = c.b;
   std::vector<std::pair<int, Pose>> targets;
   for (int s = 0; s < 2; ++s)
     if (hio[s]) targets.push_back({s, c.obj_world * *hio[s]});
-  UpperKey rp = reach_pose(c, targets, false);
+  UpperKey rp = reach_pose(c, targets, false, c.obj_world, frac);
   rp.spine.x() += extra_bend;
   rp.hand = b.pose().hand;
   b.pose() = rp;
@@ -127,13 +130,14 @@ void reach_to(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, doubl
   b.key(0.25);
 }
 
-void let_go_and_stand(MotionCtx& c) {
+// Hands off the object (up from a top, back from a face), then standing up.
+void let_go_and_stand(MotionCtx& c, bool from_face = false) {
   ScriptBuilder& b = c.b;
   for (int s = 0; s < 2; ++s) {
     if (b.pose().hand[s].w <= 0) continue;
     HandKey& h = b.pose().hand[s];
-    h.pos.z() += 0.08;
-    h.pos.x() -= 0.05;
+    h.pos.z() += from_face ? 0.02 : 0.08;
+    h.pos.x() -= from_face ? 0.12 : 0.05;
   }
   b.key(0.3);
   UpperKey st = b.standing();
@@ -147,16 +151,28 @@ void perform_push(MotionCtx& c) {
   ScriptBuilder& b = c.b;
   const double t0 = b.now();
   const auto hio = contact_hands(c, false, 0.13);
-  reach_to(c, hio, 0.0);
+  reach_to(c, hio, 0.0, 0.88);
+  // The object slides over the floor with the body (the heading frame), the hands on it.
   const Pose obj_in_h = b.heading_frame().inverse() * c.obj_world;
-  attach(c, hio);
+  ObjectPhase slide;
+  slide.mode = ObjectPhase::Mode::procedural;
+  slide.state = ObjectState::held;
+  slide.motion = [obj_in_h](double, const Pose& heading) { return heading * obj_in_h; };
+  for (int s = 0; s < 2; ++s) {
+    slide.hand_on[s] = true;
+    slide.hand_in_object[s] = *hio[s];
+    slide.holders |= holder_bit(hand_bone(s));
+  }
+  b.add_phase(slide);
+  c.held = true;
+  c.hio = hio;
   const Vector3d h = b.heading();
   const double d = 0.5 + 0.5 * (c.spec.amplitude - 0.8) / 0.4;
   b.walk(Vector3d(h.x() + d * std::cos(h.z()), h.y() + d * std::sin(h.z()), h.z()), 0.25, {}, false);
   b.hold(0.1);
   release(c);
   c.obj_world = b.heading_frame() * obj_in_h;
-  let_go_and_stand(c);
+  let_go_and_stand(c, true);
   b.segment("other", t0, b.now(), "push");
 }
 
@@ -222,11 +238,19 @@ void perform_kick(MotionCtx& c) {
   b.key(0.35);
   b.foot_key(f, Eigen::Vector4d(ankle_hit.x(), ankle_hit.y(), toe_z, home.w()), 0.18);
   b.key(0.18);
-  // The object goes off along the kick, decelerating, rolling if it is round.
-  const double v0 = 2.0 * c.spec.amplitude, a = 2.5;
-  const double t_stop = v0 / a;
+  // The object goes off along the kick, decelerating, rolling if it is round. A rolling
+  // object travels whole turns, so that it comes to rest upright as it was (same frame up to
+  // the travel): its grasps and stances are planned in that frame by what follows.
   const bool rolls = c.obj.name == "ball" || c.obj.name == "tube";
   const double radius = c.obj.name == "ball" ? 0.11 : 0.05;
+  const double a = 2.5;
+  double v0 = 2.0 * c.spec.amplitude;
+  if (rolls) {
+    const double turn = 2 * M_PI * radius;
+    const double dist = std::max(1.0, std::round(v0 * v0 / (2 * a) / turn)) * turn;
+    v0 = std::sqrt(2 * a * dist);
+  }
+  const double t_stop = v0 / a;
   const Pose start = c.obj_world;
   const Vector3d axis = Vector3d::UnitZ().cross(fwd).normalized();
   auto motion = [=](double tau) {
@@ -268,16 +292,8 @@ void setup_ride(MotionCtx& c) {
   ScriptBuilder& b = c.b;
   const Pose H = b.heading_frame();
   const double pz = b.stand_height();
-  const Vector3d front(0.36, 0, pz + 0.02), crotch(0, 0, pz - 0.10);
-  const Vector3d x = (crotch - front).normalized();  // object +X: from the stick end to the head
-  const Vector3d y = Vector3d::UnitZ().cross(x).normalized();
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = y;
-  r.col(2) = x.cross(y);
-  Pose obj{Vector3d::Zero(), Quaterniond(r)};
-  obj.position = front - obj.orientation * Vector3d(-0.66, 0, 0.035);
-  obj = H * obj;
+  const Vector3d crotch(0, 0, pz - 0.10);
+  // The hands on the stick near its end; the dominant one further down.
   std::array<std::optional<Pose>, 2> hio;
   for (int s = 0; s < 2; ++s) {
     Grasp g;
@@ -285,6 +301,25 @@ void setup_ride(MotionCtx& c) {
     g.normal = Vector3d(0, 0, 1);
     g.fingers = Vector3d(0, s == kLeft ? -1.0 : 1.0, 0);
     hio[s] = hand_in_object(g, s, b.rig());
+  }
+  // The stick from between the legs up to its end in front of the body: 0.36 m ahead at the
+  // pelvis' height, or as much closer and higher as it takes for both hands to hold it
+  // comfortably (within 90 % of the arm's reach) on a small subject.
+  const UpperKey st = b.standing();
+  const double reach = b.arm_reach();
+  Pose obj;
+  double best_excess = 1e9;
+  for (int i = 0; i <= 16; ++i) {
+    const Vector3d front(0.36 - 0.01 * i, 0, pz + 0.02 + 0.01 * i);
+    const Pose o = H * broom_along(front, crotch);
+    double excess = 0;
+    for (int s = 0; s < 2; ++s)
+      excess = std::max(excess, ((o * *hio[s]).position - b.shoulder(st, s)).norm() - 0.9 * reach);
+    if (excess < best_excess) {
+      best_excess = excess;
+      obj = o;
+    }
+    if (excess <= 0) break;
   }
   c.spin = 0;
   start_held(c, obj, hio);

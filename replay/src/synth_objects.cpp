@@ -165,7 +165,10 @@ ObjectModel make_hula_hoop() {
   m.parts = {torus(at(0, 0, 0.014), 0.45, 0.014)};
   m.half_extent = {0.464, 0.464, 0.028};
   m.symmetry = 0;
-  m.two_right = grasp({0, -0.45, 0.028}, {0, 0, 1}, {1, 0, 0});
+  // Two hands on the near side of the ring, 40 degrees either side of the subject's line,
+  // fingers over the tube towards the centre.
+  const double a = -140 * M_PI / 180;
+  m.two_right = grasp({0.45 * std::cos(a), 0.45 * std::sin(a), 0.028}, {0, 0, 1}, {-std::cos(a), -std::sin(a), 0});
   m.two_left = mirror(m.two_right);
   m.one_hand = grasp({-0.45, 0, 0.028}, {0, 0, 1}, {1, 0, 0});
   m.sensors = {at(0.45, 0, 0.028), at(0, 0.45, 0.028)};
@@ -182,6 +185,8 @@ ObjectModel make_pistol() {
   m.two_left = mirror(m.one_hand);  // (mirrored in the use frame, before the rest transform)
   m.sensors = {at(0.0, 0, 0.035), at(-0.05, 0.0125, -0.06)};
   transform_all(m, Pose{Vector3d(0, -0.03, 0.015), rot_x(90)});
+  // At rest: the palm on the slide's upper side, fingers along the barrel.
+  m.lift = grasp({0.0, -0.0475, 0.03}, {0, 0, 1}, {1, 0, 0});
   m.half_extent = {0.11, 0.07, 0.03};
   m.symmetry = 1;
   m.one_handed_only = false;
@@ -198,6 +203,9 @@ ObjectModel make_rifle() {
   m.one_hand = m.two_right;
   m.sensors = {at(-0.3, 0, 0.035), at(0.2, 0, 0.035)};
   transform_all(m, Pose{Vector3d(0.0, -0.04, 0.022), rot_x(90)});
+  // At rest: the palm on the receiver's upper side at the balance point, fingers across it
+  // (away from a subject in front of the gun, which lies across the stance).
+  m.lift = grasp({0.05, -0.04, 0.044}, {0, 0, 1}, {0, -1, 0});
   m.half_extent = {0.58, 0.08, 0.044};
   m.symmetry = 1;
   return m;

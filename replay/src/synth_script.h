@@ -41,6 +41,8 @@ struct ObjectPhase {
   bool offset_given = false;    ///< attached: object_in_bone set by the motion (first phase)
   std::array<bool, 2> hand_on{};          ///< hands kept on the object by IK
   std::array<Pose, 2> hand_in_object{};   ///< their hand poses in object coordinates
+  std::optional<Pose> carrier_grasp;      ///< attached: the carrying hand's planned grasp
+  double carrier_miss = 0.0;              ///< attached: its distance from it at contact
   std::function<Pose(double t, const Pose& heading)> motion;  ///< procedural: world pose
   ObjectState state = ObjectState::rest;
   HolderMask holders = 0;

@@ -177,6 +177,7 @@ FrameTruth solve(const Script& s, double t, int phase) {
   };
   f.state = ph->state;
   f.holders = ph->holders;
+  f.grip_miss = ph->carrier_miss;
   switch (ph->mode) {
     case ObjectPhase::Mode::attached: {
       const Bone b = ph->bone;
@@ -203,6 +204,9 @@ FrameTruth solve(const Script& s, double t, int phase) {
       solve_arm(kRight, hand_target(kRight));
       break;
   }
+  for (int side = 0; side < 2; ++side)
+    if (const auto target = hand_target(side))
+      f.grip_miss = std::max(f.grip_miss, (target->position - f.bones[static_cast<int>(hand_bone(side))].position).norm());
   return f;
 }
 
@@ -218,8 +222,11 @@ void finalize(Script& s) {
       continue;
     }
     const FrameTruth before = solve(s, ph.start, static_cast<int>(i) - 1);
-    if (ph.mode == ObjectPhase::Mode::attached && !ph.offset_given)
-      ph.object_in_bone = before.bones[static_cast<int>(ph.bone)].inverse() * before.object;
+    if (ph.mode == ObjectPhase::Mode::attached && !ph.offset_given) {
+      const Pose& bone = before.bones[static_cast<int>(ph.bone)];
+      ph.object_in_bone = bone.inverse() * before.object;
+      if (ph.carrier_grasp) ph.carrier_miss = ((before.object * *ph.carrier_grasp).position - bone.position).norm();
+    }
     if (ph.mode == ObjectPhase::Mode::rest && ph.rest_from_previous) ph.rest = before.object;
   }
 }

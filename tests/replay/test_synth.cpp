@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -113,11 +115,38 @@ TEST_CASE("synth: the committed object meshes are what the generator makes") {
   }
 }
 
+namespace {
+
+// One clip's worst case of a check: the value, where (bone) and when.
+struct Worst {
+  double value = 0;
+  std::string clip, variant;
+  int bone = -1;
+  double time = 0;
+  void update(double v, const std::string& c, const std::string& var, int b, double t) {
+    if (v > value) *this = Worst{v, c, var, b, t};
+  }
+};
+
+// The clips whose worst case exceeds `bound`, worst first, as one line each.
+std::string offenders(std::vector<Worst> per_clip, double bound) {
+  std::sort(per_clip.begin(), per_clip.end(), [](const Worst& a, const Worst& b) { return a.value > b.value; });
+  std::string out;
+  for (const Worst& w : per_clip) {
+    if (w.value <= bound || out.size() > 2000) break;
+    out += fmt::format("\n  {} {}: {:.4f} m, bone {} at {:.2f} s", w.clip, w.variant, w.value,
+                       w.bone >= 0 ? bone_name(static_cast<Bone>(w.bone)) : "-", w.time);
+  }
+  return out;
+}
+
+}  // namespace
+
 TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
   const auto specs = default_dataset_specs(1, 185, 20.0);
   std::set<std::string> fingerprints;
-  double worst_pen = 0, worst_joint = 0, worst_foot = 0, worst_hold = 0, worst_rest = 0;
-  std::string worst_pen_clip, worst_hold_clip;
+  double worst_joint = 0, worst_foot = 0, worst_rest = 0;
+  std::vector<Worst> holds, pens, misses;
   for (const auto& spec : specs) {
     const SynthClip clip = simulate_clip(spec);
     const RigConfig& rig = clip.session.rig;
@@ -165,48 +194,53 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
     }
     check_frame();
     // The truth: feet, holding, resting, interpenetration.
+    Worst hold, pen, miss;
     const FrameTruth* prev = nullptr;
     for (const FrameTruth& f : clip.truth) {
+      miss.update(f.grip_miss, spec.id, spec.variant, -1, f.time);
       for (Bone b : {Bone::left_foot, Bone::right_foot})
         worst_foot = std::max(worst_foot, -lowest_point(rig, f.bones[static_cast<int>(b)], b));
-      if (f.state == ObjectState::held) {
-        double g = 0;
+      if (f.state == ObjectState::held)
         for (int b = 0; b < kBoneCount; ++b)
-          if (f.holders & (1u << b)) g = std::max(g, gap(rig, obj, f, static_cast<Bone>(b)));
-        if (g > worst_hold) {
-          worst_hold = g;
-          worst_hold_clip = spec.id;
-        }
-      }
+          if (f.holders & (1u << b)) hold.update(gap(rig, obj, f, static_cast<Bone>(b)), spec.id, spec.variant, b, f.time);
       if (prev && prev->state == ObjectState::rest && f.state == ObjectState::rest)
         worst_rest = std::max(worst_rest, (f.object.position - prev->object.position).norm() +
                                               f.object.orientation.angularDistance(prev->object.orientation));
-      for (int b = 0; b < kBoneCount; ++b) {
-        const double p = penetration(rig, obj, f, static_cast<Bone>(b));
-        if (p > worst_pen) {
-          worst_pen = p;
-          worst_pen_clip = spec.id;
-        }
-      }
+      for (int b = 0; b < kBoneCount; ++b)
+        pen.update(penetration(rig, obj, f, static_cast<Bone>(b)), spec.id, spec.variant, b, f.time);
       prev = &f;
     }
+    holds.push_back(hold);
+    pens.push_back(pen);
+    misses.push_back(miss);
     // Distinct clips: a fingerprint of the true motion.
     const auto& mid = clip.truth[clip.truth.size() / 2];
     fingerprints.insert(fmt::format("{:.6f} {:.6f} {:.6f} {:.6f}", mid.bones[7].position.x(),
                                     mid.bones[7].position.y(), mid.object.position.z(), dur));
   }
-  INFO("worst penetration in " << worst_pen_clip << ", worst hold gap in " << worst_hold_clip);
-  CHECK(worst_joint < 0.012);   // 1 mm noise, 4 mm distortion bias (ok-flagged samples only)
-  CHECK(worst_foot < 0.01);     // no foot more than 1 cm below the floor
-  // KNOWN FAILURE (reported, not fixed in time): holding hands left short of their grasps in
-  // the broom and hoop picks and put-downs (up to 0.5 m, clip_103-106 and 134-143 with seed
-  // 1) and the broom ride (4.6 cm); docs/synthetic-dataset.md lists them. Non-failing check.
-  CHECK_NOFAIL(worst_hold < 0.03);  // held object within 3 cm of its holders
-  CHECK(worst_rest < 1e-9);     // an object at rest does not move
-  // KNOWN FAILURE (reported): the rifle's support hand reaches 2.2 cm into the receiver in
-  // one aim clip (clip_169); everything else stays under 2 cm. The generous bound below fails.
-  CHECK_NOFAIL(worst_pen < 0.02);  // body-object interpenetration under 2 cm
-  CHECK(worst_pen < 0.03);
+  auto worst = [](const std::vector<Worst>& v) {
+    return std::max_element(v.begin(), v.end(), [](auto& a, auto& b) { return a.value < b.value; })->value;
+  };
+  if (std::getenv("BISECTOR_SYNTH_REPORT"))
+    fmt::print("hold gaps over 1 cm:{}\npenetrations over 1 cm:{}\ngrip misses over 5 mm:{}\n",
+               offenders(holds, 0.01), offenders(pens, 0.01), offenders(misses, 0.005));
+  CHECK(worst_joint < 0.012);  // 1 mm noise, 4 mm distortion bias (ok-flagged samples only)
+  CHECK(worst_foot < 0.01);    // no foot more than 1 cm below the floor
+  CHECK(worst_rest < 1e-9);    // an object at rest does not move
+  {
+    INFO("held objects over 3 cm from a holder:" << offenders(holds, 0.03));
+    CHECK(worst(holds) < 0.03);  // a held object stays within 3 cm of its holders' surfaces
+  }
+  {
+    // Stricter than the gap (which an arm lying across the object would pass): the generator's
+    // own report that every holding hand is where its grasp is.
+    INFO("holding hands over 1 cm from their grasps:" << offenders(misses, 0.01));
+    CHECK(worst(misses) < 0.01);
+  }
+  {
+    INFO("interpenetration over 2 cm:" << offenders(pens, 0.02));
+    CHECK(worst(pens) < 0.02);  // body-object interpenetration under 2 cm
+  }
   CHECK(fingerprints.size() == 185);
 }
 
@@ -286,9 +320,34 @@ TEST_CASE("synth: continuous sessions hold ordered, separate true segments") {
     t = a.end;
   }
   CHECK(c.truth.back().time > t);
-  // KNOWN FAILURE (reported): walking between interactions can pass through the object
-  // (8 cm with this seed); continuous sessions are not re-planned like clips are.
-  CHECK_NOFAIL(c.max_penetration < 0.03);
+  CHECK(c.max_penetration < 0.02);
+  CHECK(c.max_grip_miss < 0.01);
+}
+
+TEST_CASE("synth: continuous sessions of every object keep the hands on and the body out") {
+  // Walks between interactions go round the object, a held object keeps its yaw, a rolled
+  // object comes to rest upright: every session is re-planned like a clip if it would
+  // interpenetrate. KNOWN DEFECTS (docs/synthetic-dataset.md): the large bin (a hand through
+  // the rim reaching in, 3-4 cm, and a hand 1.7 cm off its grasp) and the ball (the head bending onto it in a put-down, up to
+  // 9 cm) still exceed 2 cm in some sessions; they are held to the bound below, the rest to
+  // the clips' 2 cm.
+  const std::set<std::string> known = {"large_bin", "ball"};
+  std::string over;
+  for (const auto& name : object_names()) {
+    ContinuousOptions o;
+    o.seed = 3;
+    o.interactions = 6;
+    o.rate = 20.0;
+    o.object = name;
+    for (int k = 0; k < 2; ++k) {
+      const SynthClip c = simulate_continuous(o, k);
+      INFO(name << " session " << k << ": penetration " << c.max_penetration << " m, grip miss " << c.max_grip_miss << " m");
+      CHECK(c.max_grip_miss < (known.count(name) ? 0.03 : 0.01));
+      CHECK(c.max_penetration < (known.count(name) ? 0.10 : 0.02));
+      if (c.max_penetration >= 0.02) over += fmt::format(" {}/{}: {:.3f}", name, k, c.max_penetration);
+    }
+  }
+  WARN("continuous sessions over 2 cm of interpenetration:" << over);
 }
 
 TEST_CASE("synth: continuous sessions chain only classes the dataset has for their object") {

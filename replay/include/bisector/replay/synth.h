@@ -64,6 +64,7 @@ struct SynthClip {
   std::vector<FrameTruth> truth;   ///< one per device frame
   double max_penetration = 0.0;    ///< m, the generator's own check (bone axes vs object)
   int attempts = 1;                ///< plans tried until the motion was collision-free
+  double max_grip_miss = 0.0;      ///< m, the worst FrameTruth::grip_miss
 };
 
 /// Generates one clip in memory. Throws BisectorError for an unknown object or variant.

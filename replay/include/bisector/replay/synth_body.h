@@ -47,6 +47,9 @@ struct FrameTruth {
   Pose object;
   ObjectState state = ObjectState::rest;
   HolderMask holders = 0;
+  /// m: how far the holding hands are from their planned grasps (a hand kept on the object
+  /// whose target is out of the arm's reach; a carrying hand that closed short of its grasp).
+  double grip_miss = 0.0;
 };
 
 }  // namespace bisector::replay::synth

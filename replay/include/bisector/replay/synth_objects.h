@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -54,6 +55,11 @@ struct ObjectModel {
   /// Rest-from-use transform for objects designed in the pose they are used in (guns:
   /// barrel +X, grip down); identity for the others.
   Pose use_in_rest;
+  /// For objects designed in their use pose: a one-hand hold of the object lying at rest,
+  /// from above (rest coordinates, the same for either hand, not mirrored). The guns lie on
+  /// their side, so the grip's hold of one hand faces the floor; they are picked up, carried
+  /// and put down by this hold and only aimed by the use-frame grasps.
+  std::optional<Grasp> lift;
 };
 
 /// The mirror image of a grasp (y -> -y): the left hand's version of a right-hand grasp.
