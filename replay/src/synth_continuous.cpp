@@ -133,32 +133,76 @@ Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, C
     at_rest.push_back(at_rest.back());
   // The room kept around the object while walking: its footprint, the body's half width and
   // a margin.
-  const double keep = obj.half_extent.head<2>().norm() + rig.skeleton.shoulder_half_width +
-                      rig.bone(Bone::left_upper_arm).radius + 0.10 + clearance;
+  const double keep0 = obj.half_extent.head<2>().norm() + rig.skeleton.shoulder_half_width +
+                       rig.bone(Bone::left_upper_arm).radius + 0.10;
+  // The state an interaction changes, to try it again from the same start.
+  struct Saved {
+    ScriptBuilder b;
+    Rng rng;
+    bool held;
+    Pose obj_world;
+    std::array<std::optional<Pose>, 2> hio;
+    int carrier;
+    double spin;
+    ClipSpec spec;
+  };
+  auto save = [&] { return Saved{b, rng, c.held, c.obj_world, c.hio, c.carrier, c.spin, c.spec}; };
+  auto restore = [&](const Saved& v) {
+    b = v.b;
+    rng = v.rng;
+    c.held = v.held;
+    c.obj_world = v.obj_world;
+    c.hio = v.hio;
+    c.carrier = v.carrier;
+    c.spin = v.spin;
+    c.spec = v.spec;
+  };
   for (int i = 0; i < opts.interactions; ++i) {
-    c.spec.amplitude = rng.uniform(0.85, 1.15);
-    c.spec.two_hands = rng.chance(0.6);
-    c.spec.squat = rng.chance(0.4);
-    c.spec.object_offset = 0.0;
-    c.spec.object_spin_deg = rng.uniform(-180, 180);
-    c.spec.approach_deg = rng.uniform(-40, 40);
-    if (c.held) {
-      const bool carry = rng.chance(0.4);
-      motion_variant(carry ? "carry_front" : "put_floor").perform(c);
-    } else {
-      const std::string v = at_rest[rng.pick(static_cast<int>(at_rest.size()))];
-      const MotionVariant& mv = motion_variant(v);
-      // Walk to the stance this interaction needs, facing the object as it lies.
-      const Pose rel = mv.placement(c);
-      Pose rel_flat = rel;
-      rel_flat.position.z() = 0;
-      const Pose stance = c.obj_world * rel_flat.inverse();
-      const Vector3d target(stance.position.x(), stance.position.y(), yaw_of(stance));
-      walk_around(b, target, c.obj_world.position.head<2>(), keep, 0.6);
-      b.hold(0.2);
-      mv.perform(c);
+    // Each interaction (with the walk to it) is checked on a 30 Hz grid for interpenetration
+    // and tried again with more room (4 cm at the object, 10 cm round it), up to five times,
+    // as simulate_clip re-plans a clip; the best try is kept.
+    const Saved start = save();
+    std::optional<Saved> best;
+    double best_pen = 1e9;
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      if (attempt > 0) restore(start);
+      const double t0 = b.now();
+      c.slack = clearance + 0.04 * attempt;
+      const double keep = keep0 + clearance + 0.10 * attempt;
+      c.spec.amplitude = rng.uniform(0.85, 1.15);
+      c.spec.two_hands = rng.chance(0.6);
+      c.spec.squat = rng.chance(0.4);
+      c.spec.object_offset = 0.0;
+      c.spec.object_spin_deg = rng.uniform(-180, 180);
+      c.spec.approach_deg = rng.uniform(-40, 40);
+      if (c.held) {
+        const bool carry = rng.chance(0.4);
+        motion_variant(carry ? "carry_front" : "put_floor").perform(c);
+      } else {
+        const std::string v = at_rest[rng.pick(static_cast<int>(at_rest.size()))];
+        const MotionVariant& mv = motion_variant(v);
+        // Walk to the stance this interaction needs, facing the object as it lies.
+        const Pose rel = mv.placement(c);
+        Pose rel_flat = rel;
+        rel_flat.position.z() = 0;
+        const Pose stance = c.obj_world * rel_flat.inverse();
+        const Vector3d target(stance.position.x(), stance.position.y(), yaw_of(stance));
+        walk_around(b, target, c.obj_world.position.head<2>(), keep, 0.6);
+        b.hold(0.2);
+        mv.perform(c);
+      }
+      b.hold(rng.uniform(0.5, 1.5));
+      ScriptBuilder probe = b;
+      const Script s = probe.finish(0.0);
+      double pen = 0;
+      for (double t = t0; t <= b.now(); t += 1.0 / 30) pen = std::max(pen, body_penetration(rig, obj, solve(s, t)));
+      if (pen < best_pen) {
+        best_pen = pen;
+        best = save();
+      }
+      if (pen < 0.012) break;
     }
-    b.hold(rng.uniform(0.5, 1.5));
+    restore(*best);
   }
   return b.finish(0.5);
 }
@@ -166,25 +210,8 @@ Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, C
 }  // namespace
 
 SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
-  // Plan, check for interpenetration on a coarse grid of frames, retry with more room (as
-  // simulate_clip does).
   ClipSpec spec;
-  std::optional<Script> best;
-  double best_pen = 1e9;
-  for (int attempt = 0; attempt < 5; ++attempt) {
-    ClipSpec sp;
-    Script s = plan_continuous(opts, k, 0.1 * attempt, sp);
-    const ObjectModel& obj = object_model(sp.object);
-    double pen = 0;
-    for (double t = 0; t <= s.duration; t += 1.0 / 30) pen = std::max(pen, body_penetration(s.rig, obj, solve(s, t)));
-    if (pen < best_pen) {
-      best_pen = pen;
-      best = std::move(s);
-      spec = sp;
-    }
-    if (pen < 0.012) break;
-  }
-  const Script& s = *best;
+  const Script s = plan_continuous(opts, k, 0.0, spec);
   const RigConfig& rig = s.rig;
   const std::string& object = spec.object;
   const ObjectModel& obj = object_model(object);

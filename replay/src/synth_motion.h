@@ -51,6 +51,12 @@ double depth_along(const ObjectModel& m, double spin);
 /// will be (`object_at`, world).
 UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat,
                     const Pose& object_at, double frac = 0.93);
+/// Whether the head and torso of upper pose `k` (current heading and feet) stay out of the
+/// object at `object_at` (world).
+bool head_and_torso_clear(MotionCtx& c, const UpperKey& k, const Pose& object_at);
+/// A wrist pose backed off from its grasp `away` m along the surface normal and `up` m up; a
+/// hand under a surface backs off towards the body (`fwd`: the body's forward) and down.
+Pose backed_off(const Pose& wrist, int side, double away, double up, const Eigen::Vector3d& fwd);
 /// The hands' grasp poses (hand-in-object) for a pick, per the spec and the object.
 std::array<std::optional<Pose>, 2> grasp_hands(MotionCtx& c, bool two);
 /// How far left of the object's origin the hands' grasps are centred, in the stance frame of
@@ -65,6 +71,9 @@ void attach(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio,
             ObjectState state = ObjectState::held);
 /// Adds a rest phase where the object was left.
 void release(MotionCtx& c);
+/// From a pose bent over the object with the hands just off it: half way up with the hands
+/// drawn back, then standing with them free.
+void stand_up(MotionCtx& c);
 /// Reaches, grasps and lifts the resting object to the front carry pose.
 void do_pick(MotionCtx& c, bool two, bool lift_to_carry = true);
 /// Lowers the held object to `target` (world), lets go and stands up.

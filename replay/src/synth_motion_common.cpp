@@ -56,6 +56,16 @@ Pose broom_along(const Vector3d& end, const Vector3d& toward) {
   return obj;
 }
 
+bool head_and_torso_clear(MotionCtx& c, const UpperKey& k, const Pose& object_at) {
+  FrameTruth f;
+  const auto ht = c.b.head_and_torso(k);
+  f.bones[static_cast<int>(Bone::head)] = ht[0];
+  f.bones[static_cast<int>(Bone::torso)] = ht[1];
+  f.object = object_at;
+  return bone_penetration(c.b.rig(), c.obj, f, Bone::head) < 0.005 &&
+         bone_penetration(c.b.rig(), c.obj, f, Bone::torso) < 0.005;
+}
+
 UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat,
                     const Pose& object_at, double frac) {
   ScriptBuilder& b = c.b;
@@ -65,15 +75,7 @@ UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targe
   UpperKey best = b.standing();
   best.hand = b.pose().hand;
   double best_excess = 1e9;
-  auto clear_of_object = [&](const UpperKey& k) {
-    FrameTruth f;
-    const auto ht = b.head_and_torso(k);
-    f.bones[static_cast<int>(Bone::head)] = ht[0];
-    f.bones[static_cast<int>(Bone::torso)] = ht[1];
-    f.object = object_at;
-    return bone_penetration(b.rig(), c.obj, f, Bone::head) < 0.005 &&
-           bone_penetration(b.rig(), c.obj, f, Bone::torso) < 0.005;
-  };
+  auto clear_of_object = [&](const UpperKey& k) { return head_and_torso_clear(c, k, object_at); };
   // The least effort that brings every wrist target within `frac` of the arm's reach: first
   // the plain bend (or squat) deepened step by step; if that is not enough, with more effort
   // (`e`): a bend with the knees giving and the hips less far back, a squat leaning further
@@ -226,16 +228,34 @@ void release(MotionCtx& c) {
   c.hio = {};
 }
 
-namespace {
-// A hand pose backed off from its grasp along the surface normal and up; a hand under a
-// surface backs off towards the body and down instead.
 Pose backed_off(const Pose& wrist, int side, double away, double up, const Vector3d& fwd) {
   const Vector3d x = wrist.orientation * Vector3d::UnitX();
   const Vector3d n = side == kRight ? x : Vector3d(-x);
   if (n.z() < -0.5) return {wrist.position - fwd * (away + 0.08) - Vector3d(0, 0, 0.04), wrist.orientation};
   return {wrist.position + n * away + Vector3d(0, 0, up), wrist.orientation};
 }
-}  // namespace
+
+void stand_up(MotionCtx& c) {
+  ScriptBuilder& b = c.b;
+  // Half way up with the hands still drawn back towards the body: letting them fall free at
+  // once from a body bent over the object would swing them through it.
+  UpperKey st = b.standing();
+  UpperKey half = b.pose();
+  half.pelvis = 0.5 * (half.pelvis + st.pelvis);
+  half.spine = 0.5 * (half.spine + st.spine);
+  half.head = 0.5 * (half.head + st.head);
+  for (int s = 0; s < 2; ++s)
+    if (half.hand[s].w > 0) {
+      half.hand[s].pos.x() -= 0.12;
+      half.hand[s].pos.z() += 0.05;
+    }
+  b.pose() = half;
+  b.key(0.35);
+  st.hand = b.pose().hand;
+  for (int s = 0; s < 2; ++s) st.hand[s].w = 0;
+  b.pose() = st;
+  b.key(0.5);
+}
 
 void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
   ScriptBuilder& b = c.b;
@@ -265,14 +285,50 @@ void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
   c.obj_world = carry;
 }
 
-void do_place(MotionCtx& c, const Pose& target) {
+void do_place(MotionCtx& c, const Pose& target_in) {
   ScriptBuilder& b = c.b;
   const auto hio = c.hio;
+  // Where the body bending over the object on its way down would meet it (the head onto a
+  // ball lowered in front), squat instead of bending (or bend instead of squatting), then
+  // put it down a little further out.
+  const UpperKey from = b.pose();
+  const HandKey& ch = from.hand[c.carrier];
+  const Pose obj_now = b.heading_frame() * Pose{ch.pos, ch.rot} * hio[c.carrier]->inverse();
+  const Vector3d fwd = b.heading_frame().orientation * Vector3d::UnitX();
+  auto plan = [&](const Pose& target, bool squat, std::vector<std::pair<int, Pose>>& targets, UpperKey& rp) {
+    targets.clear();
+    for (int s = 0; s < 2; ++s)
+      if (hio[s]) targets.push_back({s, target * *hio[s]});
+    rp = reach_pose(c, targets, squat, target);
+    // The way down: bending (to rp) while the object goes to 7 cm above its target.
+    const Vector3d above = target.position + Vector3d(0, 0, 0.07);
+    for (double tau : {0.25, 0.5, 0.75, 1.0}) {
+      UpperKey k = from;
+      k.pelvis = from.pelvis + tau * (rp.pelvis - from.pelvis);
+      k.spine = from.spine + tau * (rp.spine - from.spine);
+      k.head = from.head + tau * (rp.head - from.head);
+      const Pose o{obj_now.position + tau * (above - obj_now.position),
+                   obj_now.orientation.slerp(tau, target.orientation)};
+      if (!head_and_torso_clear(c, k, o)) return false;
+    }
+    return true;
+  };
+  Pose target = target_in;
+  bool squat = c.spec.squat;
   std::vector<std::pair<int, Pose>> targets;
-  for (int s = 0; s < 2; ++s)
-    if (hio[s]) targets.push_back({s, target * *hio[s]});
-  const bool squat = c.spec.squat;
-  UpperKey rp = reach_pose(c, targets, squat, target);
+  UpperKey rp;
+  bool found = false;
+  for (int i = 0; i < 6 && !found; ++i) {
+    target = target_in;
+    target.position += fwd * (0.05 * (i / 2));
+    squat = (i % 2 == 0) == c.spec.squat;
+    found = plan(target, squat, targets, rp);
+  }
+  if (!found) {
+    target = target_in;
+    squat = c.spec.squat;
+    plan(target, squat, targets, rp);
+  }
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
   rp.hand = b.pose().hand;
   b.pose() = rp;
@@ -287,11 +343,7 @@ void do_place(MotionCtx& c, const Pose& target) {
   c.obj_world = target;
   for (const auto& [s, w] : targets) b.hand_to(s, backed_off(w, s, 0.08, 0.05, b.heading_frame().orientation * Vector3d::UnitX()));
   b.key(0.3);
-  UpperKey st = b.standing();
-  st.hand = b.pose().hand;
-  for (int s = 0; s < 2; ++s) st.hand[s].w = 0;
-  b.pose() = st;
-  b.key(0.8);
+  stand_up(c);
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.02, 0.0, 0.35);
 }
 

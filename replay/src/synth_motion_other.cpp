@@ -120,11 +120,10 @@ void reach_to(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, doubl
   rp.spine.x() += extra_bend;
   rp.hand = b.pose().hand;
   b.pose() = rp;
-  for (const auto& [s, w] : targets) {
-    Pose pre = w;
-    pre.position.z() += 0.08;
-    b.hand_to(s, pre);
-  }
+  // Through a pre-contact 8 cm off the surface (up from a top, back from a face: raised
+  // over a face, the fingers would go through a bin's rim).
+  const Vector3d fwd = b.heading_frame().orientation * Vector3d::UnitX();
+  for (const auto& [s, w] : targets) b.hand_to(s, backed_off(w, s, 0.08, 0.0, fwd));
   b.key(0.7);
   for (const auto& [s, w] : targets) b.hand_to(s, w);
   b.key(0.25);
@@ -140,11 +139,7 @@ void let_go_and_stand(MotionCtx& c, bool from_face = false) {
     h.pos.x() -= from_face ? 0.12 : 0.05;
   }
   b.key(0.3);
-  UpperKey st = b.standing();
-  st.hand = b.pose().hand;
-  for (int s = 0; s < 2; ++s) st.hand[s].w = 0;
-  b.pose() = st;
-  b.key(0.7);
+  stand_up(c);
 }
 
 void perform_push(MotionCtx& c) {
