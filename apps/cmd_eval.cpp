@@ -3,6 +3,8 @@
 #include <bisector/recognizer/eval.h>
 #include <bisector/recognizer/indexer.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -77,7 +79,7 @@ void run_eval(const EvalArgs& a) {
     std::printf("\n");
     const std::string png = a.out + "/matrix-" + name + ".png";
     if (auto st = recognizer::write_matrix_plot(
-            png, name + " (mAP " + std::to_string(res.map).substr(0, 5) + ")", d, labels);
+            png, fmt::format("{} (mAP {:.3f})", name, res.map), d, labels);
         !st.ok())
       throw BisectorError(st.error());
     results.push_back(std::move(res));
