@@ -71,6 +71,9 @@ void attach(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio,
             ObjectState state = ObjectState::held);
 /// Adds a rest phase where the object was left.
 void release(MotionCtx& c);
+/// Raises the free hands of `k` (not in `targets`, no wrist target) so that, hanging from a
+/// low shoulder, they stay above the floor.
+void keep_free_hands_up(MotionCtx& c, UpperKey& k, const std::vector<std::pair<int, Pose>>& targets);
 /// From a pose bent over the object with the hands just off it: half way up with the hands
 /// drawn back, then standing with them free.
 void stand_up(MotionCtx& c);

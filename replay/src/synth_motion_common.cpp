@@ -4,6 +4,8 @@
 
 #include <bisector/result.h>
 
+#include <algorithm>
+
 namespace bisector::replay::synth {
 
 using Eigen::AngleAxisd;
@@ -235,6 +237,22 @@ Pose backed_off(const Pose& wrist, int side, double away, double up, const Vecto
   return {wrist.position + n * away + Vector3d(0, 0, up), wrist.orientation};
 }
 
+void keep_free_hands_up(MotionCtx& c, UpperKey& k, const std::vector<std::pair<int, Pose>>& targets) {
+  ScriptBuilder& b = c.b;
+  const double knee = b.rig().bone(Bone::left_shin).length + b.ankle_z();
+  const double reach = b.arm_reach();
+  for (int s = 0; s < 2; ++s) {
+    const bool targeted = std::any_of(targets.begin(), targets.end(), [s](const auto& t) { return t.first == s; });
+    if (k.hand[s].w > 0 || targeted) continue;
+    // Hanging from a shoulder lower than the arm is long, the hand would go through the floor
+    // (or onto the object below the shoulders): it rests back by the knee instead.
+    const double drop = b.shoulder(k, s).z() - knee - 0.10;
+    if (drop >= 0.965 * reach) continue;
+    const double sign = s == kLeft ? 1.0 : -1.0;
+    k.hand[s].free = Vector3d(-0.30, sign * 0.06, -std::max(drop, 0.05));
+  }
+}
+
 void stand_up(MotionCtx& c) {
   ScriptBuilder& b = c.b;
   // Half way up with the hands still drawn back towards the body: letting them fall free at
@@ -267,6 +285,7 @@ void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
   UpperKey rp = reach_pose(c, targets, squat, c.obj_world);
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
   rp.hand = b.pose().hand;
+  keep_free_hands_up(c, rp, targets);
   b.pose() = rp;
   for (const auto& [s, w] : targets) b.hand_to(s, backed_off(w, s, 0.07, 0.06, b.heading_frame().orientation * Vector3d::UnitX()));
   b.key(0.75 * std::sqrt(c.spec.amplitude));
@@ -331,6 +350,7 @@ void do_place(MotionCtx& c, const Pose& target_in) {
   }
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
   rp.hand = b.pose().hand;
+  keep_free_hands_up(c, rp, targets);
   b.pose() = rp;
   Pose above = target;
   above.position.z() += 0.07;

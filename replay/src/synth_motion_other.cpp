@@ -121,10 +121,25 @@ void reach_to(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, doubl
   rp.hand = b.pose().hand;
   b.pose() = rp;
   // Through a pre-contact 8 cm off the surface (up from a top, back from a face: raised
-  // over a face, the fingers would go through a bin's rim).
+  // over a face, the fingers would go through a bin's rim). A top is reached over: up to the
+  // pre-contact's height nearer the body first, then out over it (rising and reaching out at
+  // once, the fingers would catch a chair's back).
   const Vector3d fwd = b.heading_frame().orientation * Vector3d::UnitX();
+  bool over_top = false;
+  for (const auto& [s, w] : targets) {
+    const Vector3d x = w.orientation * Vector3d::UnitX();
+    if ((s == kRight ? x : Vector3d(-x)).z() > 0.5) over_top = true;
+  }
+  if (over_top) {
+    for (const auto& [s, w] : targets) {
+      Pose near = backed_off(w, s, 0.08, 0.0, fwd);
+      near.position -= fwd * 0.15;
+      b.hand_to(s, near);
+    }
+    b.key(0.45);
+  }
   for (const auto& [s, w] : targets) b.hand_to(s, backed_off(w, s, 0.08, 0.0, fwd));
-  b.key(0.7);
+  b.key(over_top ? 0.3 : 0.7);
   for (const auto& [s, w] : targets) b.hand_to(s, w);
   b.key(0.25);
 }

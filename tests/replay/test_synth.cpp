@@ -146,7 +146,7 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
   const auto specs = default_dataset_specs(1, 185, 20.0);
   std::set<std::string> fingerprints;
   double worst_joint = 0, worst_foot = 0, worst_rest = 0;
-  std::vector<Worst> holds, pens, misses;
+  std::vector<Worst> holds, pens, misses, floors;
   for (const auto& spec : specs) {
     const SynthClip clip = simulate_clip(spec);
     const RigConfig& rig = clip.session.rig;
@@ -194,12 +194,14 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
     }
     check_frame();
     // The truth: feet, holding, resting, interpenetration.
-    Worst hold, pen, miss;
+    Worst hold, pen, miss, floor;
     const FrameTruth* prev = nullptr;
     for (const FrameTruth& f : clip.truth) {
       miss.update(f.grip_miss, spec.id, spec.variant, -1, f.time);
       for (Bone b : {Bone::left_foot, Bone::right_foot})
         worst_foot = std::max(worst_foot, -lowest_point(rig, f.bones[static_cast<int>(b)], b));
+      for (int b = 0; b < kBoneCount; ++b)
+        floor.update(-lowest_point(rig, f.bones[b], static_cast<Bone>(b)), spec.id, spec.variant, b, f.time);
       if (f.state == ObjectState::held)
         for (int b = 0; b < kBoneCount; ++b)
           if (f.holders & (1u << b)) hold.update(gap(rig, obj, f, static_cast<Bone>(b)), spec.id, spec.variant, b, f.time);
@@ -213,6 +215,7 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
     holds.push_back(hold);
     pens.push_back(pen);
     misses.push_back(miss);
+    floors.push_back(floor);
     // Distinct clips: a fingerprint of the true motion.
     const auto& mid = clip.truth[clip.truth.size() / 2];
     fingerprints.insert(fmt::format("{:.6f} {:.6f} {:.6f} {:.6f}", mid.bones[7].position.x(),
@@ -222,10 +225,14 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
     return std::max_element(v.begin(), v.end(), [](auto& a, auto& b) { return a.value < b.value; })->value;
   };
   if (std::getenv("BISECTOR_SYNTH_REPORT"))
-    fmt::print("hold gaps over 1 cm:{}\npenetrations over 1 cm:{}\ngrip misses over 5 mm:{}\n",
-               offenders(holds, 0.01), offenders(pens, 0.01), offenders(misses, 0.005));
+    fmt::print("hold gaps over 1 cm:{}\npenetrations over 1 cm:{}\ngrip misses over 5 mm:{}\nbelow the floor over 5 mm:{}\n",
+               offenders(holds, 0.01), offenders(pens, 0.01), offenders(misses, 0.005), offenders(floors, 0.005));
   CHECK(worst_joint < 0.012);  // 1 mm noise, 4 mm distortion bias (ok-flagged samples only)
   CHECK(worst_foot < 0.01);    // no foot more than 1 cm below the floor
+  {
+    INFO("body parts over 1 cm below the floor:" << offenders(floors, 0.01));
+    CHECK(worst(floors) < 0.01);  // nor any other part (a free hand hanging from a bent body)
+  }
   CHECK(worst_rest < 1e-9);    // an object at rest does not move
   {
     INFO("held objects over 3 cm from a holder:" << offenders(holds, 0.03));
@@ -327,10 +334,10 @@ TEST_CASE("synth: continuous sessions hold ordered, separate true segments") {
 TEST_CASE("synth: continuous sessions of every object keep the hands on and the body out") {
   // Walks between interactions go round the object, a held object keeps its yaw, a rolled
   // object comes to rest upright, and every interaction is re-planned with more room if it
-  // would interpenetrate (as clips are). KNOWN DEFECT (docs/synthetic-dataset.md): about one
-  // session in eight still has a transient interpenetration of 3-5.5 cm (a hand sweeping over
-  // a chair's back or into the hat's crown, a forearm through the tube or rifle); the clips'
-  // 2 cm holds for the rest. The bounds below are the measured state, not the goal.
+  // would interpenetrate (as clips are). KNOWN DEFECT (docs/synthetic-dataset.md): a few
+  // sessions in a hundred still have a transient interpenetration of 3-4 cm (a hand swinging
+  // over a chair's back or the table's edge as it comes off); the clips' 2 cm holds for the
+  // rest. The bounds below are the measured state, not the goal.
   std::string over;
   int sessions = 0, clean = 0;
   for (const auto& name : object_names()) {
@@ -343,7 +350,7 @@ TEST_CASE("synth: continuous sessions of every object keep the hands on and the 
       const SynthClip c = simulate_continuous(o, k);
       INFO(name << " session " << k << ": penetration " << c.max_penetration << " m, grip miss " << c.max_grip_miss << " m");
       CHECK(c.max_grip_miss < 0.012);
-      CHECK(c.max_penetration < 0.06);
+      CHECK(c.max_penetration < 0.05);
       ++sessions;
       if (c.max_penetration < 0.02)
         ++clean;
@@ -352,7 +359,7 @@ TEST_CASE("synth: continuous sessions of every object keep the hands on and the 
     }
   }
   INFO("sessions over 2 cm of interpenetration:" << over);
-  CHECK(clean >= sessions * 85 / 100);
+  CHECK(clean >= sessions - 2);
   WARN(clean << " of " << sessions << " continuous sessions under 2 cm; over:" << over);
 }
 
