@@ -147,17 +147,17 @@ std::string manifest_tsv(const std::vector<ManifestRow>& rows) {
   std::string out =
       "id\tfile\tclass\tobject\tvariant\tsubject\theight\thandedness\tbuild\tspeed\tamplitude\t"
       "approach_deg\tapproach_dist\ttwo_hands\tsquat\tsupport\tseed\trate\tduration\t"
-      "segment_start\tsegment_end\tsamples\n";
+      "segment_start\tsegment_end\tsamples\tpenetration_mm\tgrip_miss_mm\tplans\n";
   for (const auto& r : rows) {
     const ClipSpec& c = r.spec;
     out += fmt::format(
         "{}\t{}\t{}\t{}\t{}\t{}\t{:.3f}\t{}\t{:.3f}\t{:.3f}\t{:.3f}\t{:.1f}\t{:.3f}\t{}\t{}\t{}\t{}\t{:g}\t"
-        "{:.4f}\t{:.4f}\t{:.4f}\t{}\n",
+        "{:.4f}\t{:.4f}\t{:.4f}\t{}\t{:.1f}\t{:.1f}\t{}\n",
         c.id, r.file, class_label(c.cls), c.object, c.variant, c.subject.name, c.subject.height,
         c.subject.left_handed ? "left" : "right", c.subject.build, c.speed, c.amplitude,
         c.approach_deg, c.approach_dist, c.two_hands ? 1 : 0, c.squat ? 1 : 0,
         c.on_table ? "table" : "floor", c.seed, c.rate, r.duration, r.segment_start,
-        r.segment_end, r.samples);
+        r.segment_end, r.samples, 1000 * r.max_penetration, 1000 * r.max_grip_miss, r.attempts);
   }
   return out;
 }
@@ -173,13 +173,14 @@ std::string manifest_json(const std::vector<ManifestRow>& rows) {
         "\"speed\": {:.3f}, \"amplitude\": {:.3f}, \"approach_deg\": {:.1f}, "
         "\"approach_dist\": {:.3f}, \"two_hands\": {}, \"squat\": {}, \"support\": \"{}\", "
         "\"seed\": {}, \"rate\": {:g}, \"duration\": {:.4f}, \"segment\": [{:.4f}, {:.4f}], "
-        "\"samples\": {}}}{}\n",
+        "\"samples\": {}, \"penetration_mm\": {:.1f}, \"grip_miss_mm\": {:.1f}, \"plans\": {}}}{}\n",
         json_str(c.id), json_str(r.file), json_str(std::string(class_label(c.cls))),
         json_str(c.object), json_str(c.variant), json_str(c.subject.name), c.subject.height,
         c.subject.left_handed ? "left" : "right", c.subject.build, c.speed, c.amplitude,
         c.approach_deg, c.approach_dist, c.two_hands ? "true" : "false",
         c.squat ? "true" : "false", c.on_table ? "table" : "floor", c.seed, c.rate, r.duration,
-        r.segment_start, r.segment_end, r.samples, i + 1 < rows.size() ? "," : "");
+        r.segment_start, r.segment_end, r.samples, 1000 * r.max_penetration,
+        1000 * r.max_grip_miss, r.attempts, i + 1 < rows.size() ? "," : "");
   }
   return out + "  ]\n}\n";
 }
@@ -221,6 +222,9 @@ DatasetReport generate_dataset(const std::string& dir, const DatasetOptions& opt
           row.segment_end = clip.session.annotations.front().end;
         }
         row.samples = clip.session.samples.size();
+        row.max_penetration = clip.max_penetration;
+        row.max_grip_miss = clip.max_grip_miss;
+        row.attempts = clip.attempts;
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lk(err_mu);
         if (error.empty()) error = specs[i].id + ": " + e.what();

@@ -15,8 +15,8 @@ struct MotionCtx {
   ClipSpec spec;
   Rng& rng;
   bool held = false;
-  Pose obj_world;                              ///< where the object is (rest) or was
-  std::array<std::optional<Pose>, 2> hio;      ///< hand-in-object of the holding hands
+  Pose obj_world{};                            ///< where the object is (rest) or was
+  std::array<std::optional<Pose>, 2> hio{};    ///< hand-in-object of the holding hands
   int carrier = kRight;                        ///< the hand the object moves with
   int dom = kRight;                            ///< dominant hand
   double spin = 0.0;                           ///< object yaw relative to the stance

@@ -278,6 +278,28 @@ TEST_CASE("synth: same seed, same bytes; threads do not matter; default rate on 
     CHECK(rs->session.metadata.sample_rate == 120.0);
   }
   CHECK(slurp(base + "/a/manifest.tsv") == slurp(base + "/b/manifest.tsv"));
+  {
+    // The manifest carries the generator's own checks per clip.
+    std::istringstream in(slurp(base + "/a/manifest.tsv"));
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> cols;
+    for (std::istringstream h(line); std::getline(h, line, '\t');) cols.push_back(line);
+    const auto at = [&](const std::string& name) { return std::find(cols.begin(), cols.end(), name) - cols.begin(); };
+    const auto pen = at("penetration_mm"), miss = at("grip_miss_mm"), plans = at("plans");
+    REQUIRE(plans < static_cast<long>(cols.size()));
+    int rows = 0;
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      for (std::istringstream l(line); std::getline(l, line, '\t');) f.push_back(line);
+      REQUIRE(f.size() == cols.size());
+      CHECK(std::stod(f[pen]) < 20.0);
+      CHECK(std::stod(f[miss]) < 10.0);
+      CHECK(std::stoi(f[plans]) >= 1);
+      ++rows;
+    }
+    CHECK(rows == 5);
+  }
   CHECK(slurp(base + "/a/manifest.json") == slurp(base + "/b/manifest.json"));
   DatasetOptions c = a;
   c.seed = 8;

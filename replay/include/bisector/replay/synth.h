@@ -104,6 +104,9 @@ struct ManifestRow {
   double duration = 0;  ///< s
   double segment_start = 0, segment_end = 0;
   size_t samples = 0;
+  double max_penetration = 0;  ///< m, the generator's own check (SynthClip::max_penetration)
+  double max_grip_miss = 0;    ///< m, SynthClip::max_grip_miss
+  int attempts = 1;            ///< plans tried (SynthClip::attempts)
 };
 struct DatasetReport {
   std::vector<ManifestRow> rows;
