@@ -55,7 +55,10 @@ std::array<Pose, 2> ScriptBuilder::head_and_torso(const UpperKey& k) const {
 }
 
 Vector3d ScriptBuilder::shoulder(const UpperKey& k, int side) const {
-  const Pose torso = head_and_torso(k)[1];
+  return shoulder_of(head_and_torso(k)[1], side);
+}
+
+Vector3d ScriptBuilder::shoulder_of(const Pose& torso, int side) const {
   const double sign = side == kLeft ? 1.0 : -1.0;
   return torso.apply(Vector3d(sign * rig().skeleton.shoulder_half_width,
                               rig().bone(Bone::torso).length - rig().skeleton.shoulder_drop, 0));

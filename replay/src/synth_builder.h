@@ -56,6 +56,8 @@ class ScriptBuilder {
   double ankle_z() const { return ankle_z_; }
   /// Shoulder position (world) for an upper pose at the current heading.
   Eigen::Vector3d shoulder(const UpperKey& k, int side) const;
+  /// The shoulder of a solved torso pose (world).
+  Eigen::Vector3d shoulder_of(const Pose& torso, int side) const;
   /// The head and torso (world) for an upper pose at the current heading and feet.
   std::array<Pose, 2> head_and_torso(const UpperKey& k) const;
   double arm_reach() const;

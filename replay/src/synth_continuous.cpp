@@ -82,8 +82,8 @@ void walk_around(ScriptBuilder& b, const Vector3d& target, const Vector2d& centr
   b.walk(target);
 }
 
-// One plan of continuous session k; `clearance` (m) widens the room kept around the object.
-Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, ClipSpec& spec) {
+// The plan of continuous session k (its spec is set as well).
+Script plan_continuous(const ContinuousOptions& opts, int k, ClipSpec& spec) {
   Rng rng(mix_seed(opts.seed, 900 + k));
   const auto& names = object_names();
   const std::string object = !opts.object.empty() ? opts.object : names[(k * 5 + 3) % names.size()];
@@ -102,7 +102,6 @@ Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, C
   ScriptBuilder b(rig, Vector3d(0, 0, 0), spec.speed);
   MotionCtx c{b, obj, spec, rng};
   c.dom = spec.subject.left_handed ? kLeft : kRight;
-  c.slack = 0.4 * clearance;  // as simulate_clip: 4 cm more room per retry
   c.obj_world = Pose{Vector3d(1.6, 0.0, 0.0), Eigen::Quaterniond::Identity()};
   ObjectPhase rest;
   rest.mode = ObjectPhase::Mode::rest;
@@ -167,8 +166,8 @@ Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, C
     for (int attempt = 0; attempt < 5; ++attempt) {
       if (attempt > 0) restore(start);
       const double t0 = b.now();
-      c.slack = clearance + 0.04 * attempt;
-      const double keep = keep0 + clearance + 0.10 * attempt;
+      c.slack = 0.04 * attempt;
+      const double keep = keep0 + 0.10 * attempt;
       c.spec.amplitude = rng.uniform(0.85, 1.15);
       c.spec.two_hands = rng.chance(0.6);
       c.spec.squat = rng.chance(0.4);
@@ -193,14 +192,12 @@ Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, C
       }
       b.hold(rng.uniform(0.5, 1.5));
       ScriptBuilder probe = b;
-      const Script s = probe.finish(0.0);
-      double pen = 0;
-      for (double t = t0; t <= b.now(); t += 1.0 / 30) pen = std::max(pen, body_penetration(rig, obj, solve(s, t)));
+      const double pen = script_penetration(probe.finish(0.0), obj, t0, b.now());
       if (pen < best_pen) {
         best_pen = pen;
         best = save();
       }
-      if (pen < 0.012) break;
+      if (pen < kReplanPenetration) break;
     }
     restore(*best);
   }
@@ -211,7 +208,7 @@ Script plan_continuous(const ContinuousOptions& opts, int k, double clearance, C
 
 SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
   ClipSpec spec;
-  const Script s = plan_continuous(opts, k, 0.0, spec);
+  const Script s = plan_continuous(opts, k, spec);
   const RigConfig& rig = s.rig;
   const std::string& object = spec.object;
   const ObjectModel& obj = object_model(object);

@@ -88,14 +88,13 @@ SynthClip simulate_clip(const ClipSpec& spec) {
   double best_pen = 1e9;
   for (int attempt = 0; attempt < 5; ++attempt) {
     Script s = build_script(spec, mv, rig, obj, 0.04 * attempt);
-    double pen = 0;
-    for (const FrameTruth& f : solve_all(s, 30.0)) pen = std::max(pen, body_penetration(rig, obj, f));
+    const double pen = script_penetration(s, obj, 0.0, s.duration);
     if (pen < best_pen) {
       best_pen = pen;
       best = std::move(s);
       clip.attempts = attempt + 1;
     }
-    if (pen < 0.012) break;
+    if (pen < kReplanPenetration) break;
   }
   const Script& s = *best;
   clip.truth = solve_all(s, spec.rate);

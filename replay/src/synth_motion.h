@@ -52,8 +52,17 @@ double depth_along(const ObjectModel& m, double spin);
 UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targets, bool squat,
                     const Pose& object_at, double frac = 0.93);
 /// Whether the head and torso of upper pose `k` (current heading and feet) stay out of the
-/// object at `object_at` (world).
+/// object at `object_at` (world); the second form takes them solved (head, torso).
 bool head_and_torso_clear(MotionCtx& c, const UpperKey& k, const Pose& object_at);
+bool head_and_torso_clear(MotionCtx& c, const std::array<Pose, 2>& head_torso, const Pose& object_at);
+/// Both shoulders (world, left then right) of upper pose `k`, from one solve.
+std::array<Eigen::Vector3d, 2> shoulders(MotionCtx& c, const UpperKey& k);
+/// How far beyond `frac` of the arm's reach from its shoulder (`sh`) the farthest holding
+/// hand's wrist is with the object at `obj` (0 or less: all within).
+double reach_excess(MotionCtx& c, const std::array<Eigen::Vector3d, 2>& sh, const Pose& obj,
+                    const std::array<std::optional<Pose>, 2>& hio, double frac);
+/// The outward surface normal at a hand's contact, from its wrist pose (hand_in_object).
+Eigen::Vector3d contact_normal(const Pose& wrist, int side);
 /// A wrist pose backed off from its grasp `away` m along the surface normal and `up` m up; a
 /// hand under a surface backs off towards the body (`fwd`: the body's forward) and down.
 Pose backed_off(const Pose& wrist, int side, double away, double up, const Eigen::Vector3d& fwd);
@@ -74,6 +83,8 @@ void release(MotionCtx& c);
 /// Raises the free hands of `k` (not in `targets`, no wrist target) so that, hanging from a
 /// low shoulder, they stay above the floor.
 void keep_free_hands_up(MotionCtx& c, UpperKey& k, const std::vector<std::pair<int, Pose>>& targets);
+/// `from` with its pelvis, spine and head a fraction `t` of the way to `to` (hands of `from`).
+UpperKey blend_body(const UpperKey& from, const UpperKey& to, double t);
 /// From a pose bent over the object with the hands just off it: half way up with the hands
 /// drawn back, then standing with them free.
 void stand_up(MotionCtx& c);

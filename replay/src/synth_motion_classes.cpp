@@ -329,15 +329,12 @@ void setup_aim(MotionCtx& c) {
   const Pose aim = aim_pose(c, 0.0);
   const Pose pivot = H * Pose{Vector3d(0, 0, b.stand_height() + 0.3), Quaterniond::Identity()};
   const Vector3d lat_axis = H.orientation * Vector3d::UnitY();
+  const auto sh = shoulders(c, b.pose());
   Pose low;
   for (int i = 0; i <= 8; ++i) {
     const Quaterniond down(AngleAxisd(deg(40 - 5 * i), lat_axis));
     low = Pose{pivot.position + down * (aim.position - pivot.position), down * aim.orientation};
-    bool reached = true;
-    for (int s = 0; s < 2; ++s)
-      if (c.hio[s] && ((low * *c.hio[s]).position - b.shoulder(b.pose(), s)).norm() > 0.9 * b.arm_reach())
-        reached = false;
-    if (reached) break;
+    if (reach_excess(c, sh, low, c.hio, 0.9) <= 0) break;
   }
   start_held(c, low, c.hio);
 }

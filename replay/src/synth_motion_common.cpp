@@ -5,6 +5,7 @@
 #include <bisector/result.h>
 
 #include <algorithm>
+#include <tuple>
 
 namespace bisector::replay::synth {
 
@@ -59,8 +60,11 @@ Pose broom_along(const Vector3d& end, const Vector3d& toward) {
 }
 
 bool head_and_torso_clear(MotionCtx& c, const UpperKey& k, const Pose& object_at) {
+  return head_and_torso_clear(c, c.b.head_and_torso(k), object_at);
+}
+
+bool head_and_torso_clear(MotionCtx& c, const std::array<Pose, 2>& ht, const Pose& object_at) {
   FrameTruth f;
-  const auto ht = c.b.head_and_torso(k);
   f.bones[static_cast<int>(Bone::head)] = ht[0];
   f.bones[static_cast<int>(Bone::torso)] = ht[1];
   f.object = object_at;
@@ -77,7 +81,6 @@ UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targe
   UpperKey best = b.standing();
   best.hand = b.pose().hand;
   double best_excess = 1e9;
-  auto clear_of_object = [&](const UpperKey& k) { return head_and_torso_clear(c, k, object_at); };
   // The least effort that brings every wrist target within `frac` of the arm's reach: first
   // the plain bend (or squat) deepened step by step; if that is not enough, with more effort
   // (`e`): a bend with the knees giving and the hips less far back, a squat leaning further
@@ -96,12 +99,11 @@ UpperKey reach_pose(MotionCtx& c, const std::vector<std::pair<int, Pose>>& targe
         k.spine = Vector3d(bend, 0, 0);
       }
       k.head = 0.15 + 0.35 * q;
+      const auto ht = b.head_and_torso(k);  // one solve for the shoulders and the check
       double excess = 0;
-      for (const auto& [side, w] : targets) {
-        const double d = (w.position - b.shoulder(k, side)).norm();
-        excess = std::max(excess, d - frac * reach);
-      }
-      if (!clear_of_object(k)) continue;  // bent over onto the object: no good
+      for (const auto& [side, w] : targets)
+        excess = std::max(excess, (w.position - b.shoulder_of(ht[1], side)).norm() - frac * reach);
+      if (!head_and_torso_clear(c, ht, object_at)) continue;  // bent over onto the object
       if (excess <= 0) return k;
       if (excess < best_excess) {
         best_excess = excess;
@@ -132,6 +134,19 @@ std::array<std::optional<Pose>, 2> grasp_hands(MotionCtx& c, bool two) {
   return hio;
 }
 
+std::array<Vector3d, 2> shoulders(MotionCtx& c, const UpperKey& k) {
+  const Pose torso = c.b.head_and_torso(k)[1];
+  return {c.b.shoulder_of(torso, kLeft), c.b.shoulder_of(torso, kRight)};
+}
+
+double reach_excess(MotionCtx& c, const std::array<Vector3d, 2>& sh, const Pose& obj,
+                    const std::array<std::optional<Pose>, 2>& hio, double frac) {
+  double excess = 0;
+  for (int s = 0; s < 2; ++s)
+    if (hio[s]) excess = std::max(excess, ((obj * *hio[s]).position - sh[s]).norm() - frac * c.b.arm_reach());
+  return excess;
+}
+
 double grasp_centre_left(const std::array<std::optional<Pose>, 2>& hio, double spin) {
   double sum = 0;
   int n = 0;
@@ -148,7 +163,7 @@ Pose carry_front_pose(MotionCtx& c) {
   const UpperKey st = b.standing();
   const Pose H = b.heading_frame();
   const double depth = depth_along(c.obj, c.spin);
-  const double reach = b.arm_reach();
+  const auto sh = shoulders(c, st);
   const int n_hands = (c.hio[0] ? 1 : 0) + (c.hio[1] ? 1 : 0);
   // The hands in front of their own shoulders: one hand a little to its side, two hands
   // centred (grasps need not be symmetric about the object's origin: the broom's are not).
@@ -164,10 +179,7 @@ Pose carry_front_pose(MotionCtx& c) {
       const double z = st.pelvis.z() + 0.05 + 0.035 * iz - gz;
       if (z < 0.08) continue;
       const Pose obj = H * stance_object(fwd0 + 0.03 * ix, side, z, c.spin);
-      double excess = 0;
-      for (int s = 0; s < 2; ++s)
-        if (c.hio[s])
-          excess = std::max(excess, ((obj * *c.hio[s]).position - b.shoulder(st, s)).norm() - 0.9 * reach);
+      const double excess = reach_excess(c, sh, obj, c.hio, 0.9);
       if (excess <= 0) return obj;
       if (excess < best_excess) {
         best_excess = excess;
@@ -230,9 +242,13 @@ void release(MotionCtx& c) {
   c.hio = {};
 }
 
-Pose backed_off(const Pose& wrist, int side, double away, double up, const Vector3d& fwd) {
+Vector3d contact_normal(const Pose& wrist, int side) {
   const Vector3d x = wrist.orientation * Vector3d::UnitX();
-  const Vector3d n = side == kRight ? x : Vector3d(-x);
+  return side == kRight ? x : Vector3d(-x);  // hand_in_object: the palm faces the surface
+}
+
+Pose backed_off(const Pose& wrist, int side, double away, double up, const Vector3d& fwd) {
+  const Vector3d n = contact_normal(wrist, side);
   if (n.z() < -0.5) return {wrist.position - fwd * (away + 0.08) - Vector3d(0, 0, 0.04), wrist.orientation};
   return {wrist.position + n * away + Vector3d(0, 0, up), wrist.orientation};
 }
@@ -253,15 +269,20 @@ void keep_free_hands_up(MotionCtx& c, UpperKey& k, const std::vector<std::pair<i
   }
 }
 
+UpperKey blend_body(const UpperKey& from, const UpperKey& to, double t) {
+  UpperKey k = from;
+  k.pelvis = (1 - t) * from.pelvis + t * to.pelvis;
+  k.spine = (1 - t) * from.spine + t * to.spine;
+  k.head = (1 - t) * from.head + t * to.head;
+  return k;
+}
+
 void stand_up(MotionCtx& c) {
   ScriptBuilder& b = c.b;
   // Half way up with the hands still drawn back towards the body: letting them fall free at
   // once from a body bent over the object would swing them through it.
   UpperKey st = b.standing();
-  UpperKey half = b.pose();
-  half.pelvis = 0.5 * (half.pelvis + st.pelvis);
-  half.spine = 0.5 * (half.spine + st.spine);
-  half.head = 0.5 * (half.head + st.head);
+  UpperKey half = blend_body(b.pose(), st, 0.5);
   for (int s = 0; s < 2; ++s)
     if (half.hand[s].w > 0) {
       half.hand[s].pos.x() -= 0.12;
@@ -322,31 +343,27 @@ void do_place(MotionCtx& c, const Pose& target_in) {
     // The way down: bending (to rp) while the object goes to 7 cm above its target.
     const Vector3d above = target.position + Vector3d(0, 0, 0.07);
     for (double tau : {0.25, 0.5, 0.75, 1.0}) {
-      UpperKey k = from;
-      k.pelvis = from.pelvis + tau * (rp.pelvis - from.pelvis);
-      k.spine = from.spine + tau * (rp.spine - from.spine);
-      k.head = from.head + tau * (rp.head - from.head);
       const Pose o{obj_now.position + tau * (above - obj_now.position),
                    obj_now.orientation.slerp(tau, target.orientation)};
-      if (!head_and_torso_clear(c, k, o)) return false;
+      if (!head_and_torso_clear(c, blend_body(from, rp, tau), o)) return false;
     }
     return true;
   };
+  // Tries: as planned, the other posture, then each 5 cm further out; none clear: as planned.
   Pose target = target_in;
   bool squat = c.spec.squat;
   std::vector<std::pair<int, Pose>> targets;
   UpperKey rp;
-  bool found = false;
-  for (int i = 0; i < 6 && !found; ++i) {
-    target = target_in;
-    target.position += fwd * (0.05 * (i / 2));
-    squat = (i % 2 == 0) == c.spec.squat;
-    found = plan(target, squat, targets, rp);
-  }
-  if (!found) {
-    target = target_in;
-    squat = c.spec.squat;
-    plan(target, squat, targets, rp);
+  if (!plan(target, squat, targets, rp)) {
+    const auto first = std::make_tuple(target, squat, targets, rp);
+    bool found = false;
+    for (int i = 1; i < 6 && !found; ++i) {
+      target = target_in;
+      target.position += fwd * (0.05 * (i / 2));
+      squat = (i % 2 == 0) == c.spec.squat;
+      found = plan(target, squat, targets, rp);
+    }
+    if (!found) std::tie(target, squat, targets, rp) = first;
   }
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.16, 0.35, 0.35);
   rp.hand = b.pose().hand;

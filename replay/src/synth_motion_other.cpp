@@ -4,6 +4,8 @@
 
 #include <bisector/result.h>
 
+#include <algorithm>
+
 namespace bisector::replay::synth {
 
 using Eigen::AngleAxisd;
@@ -125,11 +127,9 @@ void reach_to(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, doubl
   // pre-contact's height nearer the body first, then out over it (rising and reaching out at
   // once, the fingers would catch a chair's back).
   const Vector3d fwd = b.heading_frame().orientation * Vector3d::UnitX();
-  bool over_top = false;
-  for (const auto& [s, w] : targets) {
-    const Vector3d x = w.orientation * Vector3d::UnitX();
-    if ((s == kRight ? x : Vector3d(-x)).z() > 0.5) over_top = true;
-  }
+  const bool over_top = std::any_of(targets.begin(), targets.end(), [](const auto& t) {
+    return contact_normal(t.second, t.first).z() > 0.5;
+  });
   if (over_top) {
     for (const auto& [s, w] : targets) {
       Pose near = backed_off(w, s, 0.08, 0.0, fwd);
@@ -315,16 +315,13 @@ void setup_ride(MotionCtx& c) {
   // The stick from between the legs up to its end in front of the body: 0.36 m ahead at the
   // pelvis' height, or as much closer and higher as it takes for both hands to hold it
   // comfortably (within 90 % of the arm's reach) on a small subject.
-  const UpperKey st = b.standing();
-  const double reach = b.arm_reach();
+  const auto sh = shoulders(c, b.standing());
   Pose obj;
   double best_excess = 1e9;
   for (int i = 0; i <= 16; ++i) {
     const Vector3d front(0.36 - 0.01 * i, 0, pz + 0.02 + 0.01 * i);
     const Pose o = H * broom_along(front, crotch);
-    double excess = 0;
-    for (int s = 0; s < 2; ++s)
-      excess = std::max(excess, ((o * *hio[s]).position - b.shoulder(st, s)).norm() - 0.9 * reach);
+    const double excess = reach_excess(c, sh, o, hio, 0.9);
     if (excess < best_excess) {
       best_excess = excess;
       obj = o;

@@ -82,6 +82,11 @@ void finalize(Script& s);
 /// Largest penetration (m) of any body cylinder into the object at one frame (0 if none).
 double body_penetration(const RigConfig& rig, const ObjectModel& m, const FrameTruth& f,
                         Bone* worst = nullptr);
+/// The planner's check: the largest body_penetration over the frames of a grid at `rate`
+/// from `t0` to `t1` (s). A plan over kReplanPenetration is tried again with more room.
+double script_penetration(const Script& s, const ObjectModel& m, double t0, double t1,
+                          double rate = 30.0);
+inline constexpr double kReplanPenetration = 0.012;
 /// Penetration (m) of bone `b`'s cylinder into the object: sampled on its surface (rings
 /// and end caps) and along its axis.
 double bone_penetration(const RigConfig& rig, const ObjectModel& m, const FrameTruth& f, Bone b);

@@ -282,6 +282,13 @@ double bone_penetration(const RigConfig& rig, const ObjectModel& m, const FrameT
   return pen;
 }
 
+double script_penetration(const Script& s, const ObjectModel& m, double t0, double t1, double rate) {
+  double pen = 0.0;
+  const int n = static_cast<int>(std::floor((t1 - t0) * rate));
+  for (int i = 0; i <= n; ++i) pen = std::max(pen, body_penetration(s.rig, m, solve(s, t0 + i / rate)));
+  return pen;
+}
+
 double body_penetration(const RigConfig& rig, const ObjectModel& m, const FrameTruth& f,
                         Bone* worst) {
   double pen = 0.0;
