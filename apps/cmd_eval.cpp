@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "commands.h"
 
@@ -20,7 +21,40 @@ struct EvalArgs {
   std::string methods;
   int threads = 0;
   std::string config;
+  std::string queries;  // another database whose clips are the queries
+  std::string group;    // leave-one-group-out: subject, session
 };
+
+std::vector<recognizer::Sequence> sequences(const recognizer::FeatureMethod& method,
+                                            const std::vector<recognizer::ClipRecord>& recs,
+                                            int& empty) {
+  std::vector<recognizer::Sequence> seqs;
+  for (const auto& r : recs) {
+    auto s = recognizer::sequence_of(method, r);
+    if (!s.ok()) throw BisectorError(s.error());
+    empty += s->frames == 0;
+    seqs.push_back(std::move(s.value()));
+  }
+  return seqs;
+}
+
+recognizer::Database open_db(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw BisectorError(Error{"no such database", path, {}, {}});
+  auto db = recognizer::Database::open(path);
+  if (!db.ok()) throw BisectorError(db.error());
+  return std::move(*db);
+}
+
+void print_result(const recognizer::MethodResult& res, double sep, int empty) {
+  std::printf("%-11s %4d clips  mAP %.3f  top-1 %d/%d  (", res.method.c_str(), res.clips, res.map,
+              res.top1, res.queries);
+  for (const auto& c : res.classes)
+    if (c.queries) std::printf(" %s %.3f %d/%d", c.label.c_str(), c.ap, c.top1, c.queries);
+  std::printf(" )");
+  if (sep > 0) std::printf("  inter/intra distance %.2f", sep);
+  if (empty) std::printf("  [%d clips without key-frames]", empty);
+  std::printf("\n");
+}
 
 void run_eval(const EvalArgs& a) {
   PipelineConfig cfg = default_pipeline_config();
@@ -29,12 +63,15 @@ void run_eval(const EvalArgs& a) {
     if (!c.ok()) throw BisectorError(c.error());
     cfg = *c;
   }
-  if (!std::filesystem::exists(a.db)) throw BisectorError(Error{"no such database", a.db, {}, {}});
-  auto db = recognizer::Database::open(a.db);
-  if (!db.ok()) throw BisectorError(db.error());
+  if (!a.queries.empty() && !a.group.empty())
+    throw BisectorError("--queries and --group go separately: queries from another database are never "
+                        "in the ranked one");
+  auto db = open_db(a.db);
+  std::optional<recognizer::Database> qdb;
+  if (!a.queries.empty()) qdb.emplace(open_db(a.queries));
   std::vector<std::string> methods;
   if (a.methods.empty()) {
-    auto info = db->info();
+    auto info = (qdb ? *qdb : db).info();
     if (!info.ok()) throw BisectorError(info.error());
     for (const auto& m : recognizer::method_names())
       if (info->clips.count(m)) methods.push_back(m);
@@ -46,20 +83,37 @@ void run_eval(const EvalArgs& a) {
   std::vector<recognizer::MethodResult> results;
   for (const auto& name : methods) {
     const auto method = recognizer::make_method(name, cfg);
-    auto recs = db->clip_records(name);
+    auto recs = db.clip_records(name);
     if (!recs.ok()) throw BisectorError(recs.error());
-    std::vector<recognizer::Sequence> seqs;
-    std::vector<std::string> labels;
     int empty = 0;
-    for (const auto& r : *recs) {
-      auto s = recognizer::sequence_of(*method, r);
-      if (!s.ok()) throw BisectorError(s.error());
-      empty += s->frames == 0;
-      seqs.push_back(std::move(s.value()));
-      labels.push_back(r.label);
+    const auto seqs = sequences(*method, *recs, empty);
+    std::vector<std::string> labels;
+    for (const auto& r : *recs) labels.push_back(r.label);
+    if (qdb) {
+      // Cross-domain: every query clip ranked against the whole database.
+      auto qrecs = qdb->clip_records(name);
+      if (!qrecs.ok()) throw BisectorError(qrecs.error());
+      if (qrecs->empty()) throw BisectorError(Error{"no clips of method " + name, a.queries, {}, {}});
+      const auto qseqs = sequences(*method, *qrecs, empty);
+      std::vector<std::string> qlabels;
+      for (const auto& r : *qrecs) qlabels.push_back(r.label);
+      const auto d = recognizer::cross_distance_matrix(*method, qseqs, seqs, cfg.dtw.window_fraction,
+                                                       a.threads);
+      auto res = recognizer::evaluate_retrieval(name, d, qlabels, labels,
+                                                [](size_t, size_t) { return false; });
+      print_result(res, 0.0, empty);
+      results.push_back(std::move(res));
+      continue;
     }
     const auto d = recognizer::distance_matrix(*method, seqs, cfg.dtw.window_fraction, a.threads);
-    auto res = recognizer::evaluate_distances(name, d, labels);
+    std::vector<std::string> groups;
+    if (!a.group.empty()) {
+      auto g = recognizer::clip_groups(*recs, a.group);
+      if (!g) throw BisectorError(g.error());
+      groups = std::move(*g);
+    }
+    auto res = groups.empty() ? recognizer::evaluate_distances(name, d, labels)
+                              : recognizer::evaluate_distances_grouped(name, d, labels, groups);
     // Separation: mean distance between clips of different classes over the mean within a
     // class (the four classes only); > 1 means classes are apart.
     double intra = 0, inter = 0;
@@ -72,11 +126,7 @@ void run_eval(const EvalArgs& a) {
         ++(ci == cj ? ni : ne);
       }
     const double sep = ni && ne && intra > 0 ? (inter / ne) / (intra / ni) : 0.0;
-    std::printf("%-11s %4d clips  mAP %.3f  (", name.c_str(), res.clips, res.map);
-    for (const auto& c : res.classes) std::printf(" %s %.3f", c.label.c_str(), c.ap);
-    std::printf(" )  inter/intra distance %.2f", sep);
-    if (empty) std::printf("  [%d clips without key-frames]", empty);
-    std::printf("\n");
+    print_result(res, sep, empty);
     const std::string png = a.out + "/matrix-" + name + ".png";
     if (auto st = recognizer::write_matrix_plot(
             png, fmt::format("{} (mAP {:.3f})", name, res.map), d, labels);
@@ -86,9 +136,13 @@ void run_eval(const EvalArgs& a) {
   }
   if (auto st = recognizer::write_pr_plot(a.out + "/pr.png", results); !st.ok())
     throw BisectorError(st.error());
-  const std::string note = "Database: " + a.db +
-                           ". Leave-one-out over every clip of pick_up, "
-                           "put_down, hold and step_over; \"other\" clips are distractors.";
+  const std::string note =
+      !a.queries.empty()
+          ? "Queries: every clip of " + a.queries + " of pick_up, put_down, hold and step_over, "
+                "ranked against every clip of " + a.db + " (\"other\" clips are distractors)."
+          : "Database: " + a.db +
+                (a.group.empty() ? ". Leave-one-out" : ". Leave-one-" + a.group + "-out (a query never sees a clip of its own " + a.group + ")") +
+                " over every clip of pick_up, put_down, hold and step_over; \"other\" clips are distractors.";
   if (auto st = recognizer::write_eval_summary(a.out, results, note); !st.ok())
     throw BisectorError(st.error());
   std::printf("wrote %s/{summary.md,summary.json,pr.png,matrix-*.png}\n", a.out.c_str());
@@ -111,6 +165,12 @@ void register_eval(CLI::App& app) {
                   "Comma-separated methods to evaluate (default: every method in the database)");
   cmd->add_option("--threads", a->threads, "Threads for the distance matrices (0 = all cores)");
   cmd->add_option("--config", a->config, "Pipeline config TOML (dtw.window_fraction is used)");
+  cmd->add_option("--queries", a->queries,
+                  "Cross-domain retrieval: the clips of this database (e.g. real captures) are the "
+                  "queries, ranked against every clip of --db (e.g. the synthetic dataset)");
+  cmd->add_option("--group", a->group,
+                  "Leave-one-group-out instead of leave-one-out: 'subject' (a query never sees a "
+                  "clip of its own subject, from the session files' metadata) or 'session'");
   cmd->callback([a] { run_eval(*a); });
 }
 

@@ -149,6 +149,7 @@ void register_eval_online(CLI::App& app) {
     if (a->feature_rate > 0) cfg.live.feature_rate = a->feature_rate;
     if (a->threshold_scale > 0) cfg.recognizer.threshold_scale = a->threshold_scale;
     recognizer::OnlineScore total;
+    recognizer::EarlyScore early;
     std::ofstream events;
     if (!a->out.empty()) {
       fs::create_directories(a->out);
@@ -171,11 +172,13 @@ void register_eval_online(CLI::App& app) {
         kept.push_back({files[i], std::move(r.features), r.truth, r.object});
       auto s = recognizer::score_events(r.events, r.truth);
       total.add(s);
+      const auto es = recognizer::score_early(r.provisional, r.truth, 0.5);
+      early.add(es);
       stream += r.counters.stream_seconds;
       wall += r.counters.wall_seconds;
-      std::cout << fmt::format("[{}/{}] {}: {} events, {} true segments, TP {} FP {} FN {}\n", i + 1,
-                               files.size(), fs::path(files[i]).filename().string(), r.events.size(),
-                               r.truth.size(), s.tp, s.fp, s.fn)
+      std::cout << fmt::format("[{}/{}] {}: {} events, {} true segments, TP {} FP {} FN {}, right at half-way {}/{}\n",
+                               i + 1, files.size(), fs::path(files[i]).filename().string(), r.events.size(),
+                               r.truth.size(), s.tp, s.fp, s.fn, es.right, es.segments)
                 << std::flush;
       if (a->verbose) {
         for (const auto& t : r.truth) std::cout << fmt::format("    true  {:<10} {:7.2f}-{:7.2f}\n", t.label, t.start, t.end);
@@ -186,17 +189,27 @@ void register_eval_online(CLI::App& app) {
                                    s.event_match[e] >= 0 ? "ok" : "FALSE");
         }
       }
-      if (events)
+      if (events) {
         for (const auto& e : r.events)
           events << "{\"session\":\"" << files[i] << "\",\"event\":" << recognizer::event_json(e) << "}\n";
+        for (const auto& p : r.provisional)
+          events << "{\"session\":\"" << files[i] << "\",\"event\":" << recognizer::provisional_json(p) << "}\n";
+      }
     }
     total.finalise();
-    std::cout << fmt::format("\n{:<10} {:>4} {:>4} {:>4}\n", "class", "TP", "FP", "FN");
-    for (const auto& [k, v] : total.per_class) std::cout << fmt::format("{:<10} {:>4} {:>4} {:>4}\n", k, v.tp, v.fp, v.fn);
+    std::cout << fmt::format("\n{:<10} {:>4} {:>4} {:>4} {:>12}\n", "class", "TP", "FP", "FN", "half-way");
+    for (const auto& [k, v] : total.per_class) {
+      const auto it = early.per_class.find(k);
+      const std::string hw = it == early.per_class.end() ? "-" : fmt::format("{}/{}", it->second.tp, it->second.tp + it->second.fn);
+      std::cout << fmt::format("{:<10} {:>4} {:>4} {:>4} {:>12}\n", k, v.tp, v.fp, v.fn, hw);
+    }
     std::cout << fmt::format(
         "\nsegments: precision {:.3f}  recall {:.3f}  F1 {:.3f}  median latency {:.3f} s  ({} sessions, "
         "{:.0f} s replayed in {:.1f} s)\n",
         total.precision, total.recall, total.f1, total.median_latency, files.size(), stream, wall);
+    std::cout << fmt::format("early recognition: the provisional label is right at half-way through {} of {} true "
+                             "segments ({:.3f})\n",
+                             early.right, early.segments, early.rate());
     if (a->explain) {
       Setups setups(a->db, cfg);
       explain(kept, setups);
@@ -227,8 +240,9 @@ void register_eval_online(CLI::App& app) {
       std::ofstream j(fs::path(a->out) / "summary.json");
       j << fmt::format(
           "{{\"sessions\":{},\"tp\":{},\"fp\":{},\"fn\":{},\"precision\":{:.4f},\"recall\":{:.4f},\"f1\":{:.4f},"
-          "\"median_latency_s\":{:.4f}}}\n",
-          files.size(), total.tp, total.fp, total.fn, total.precision, total.recall, total.f1, total.median_latency);
+          "\"median_latency_s\":{:.4f},\"early_segments\":{},\"early_right\":{},\"early_rate\":{:.4f}}}\n",
+          files.size(), total.tp, total.fp, total.fn, total.precision, total.recall, total.f1, total.median_latency,
+          early.segments, early.right, early.rate());
     }
   });
 }

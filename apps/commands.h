@@ -13,6 +13,7 @@ void register_info(CLI::App& app);
 void register_export(CLI::App& app);
 void register_annotate(CLI::App& app);
 void register_import(CLI::App& app);
+void register_prop(CLI::App& app);
 void register_synth(CLI::App& app);
 void register_render(CLI::App& app);
 void register_ibs(CLI::App& app);

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   register_eval(app);
   register_db(app);
   register_import(app);
+  register_prop(app);
   register_synth(app);
   register_render(app);
   register_calibrate(app);

@@ -303,6 +303,7 @@ std::vector<InteractionEvent> OnlineRecognizer::push(const pipeline::FrameFeatur
       if (!tr.active || a->distance < tr.active->distance) tr.active = *a;
     }
   }
+  update_provisional();
   // Final once it has settled and no path still in progress that shares its time could end
   // better (the remaining key-frames cost at least 0), or at the latest max_wait later.
   for (Track& tr : tracks_)
@@ -318,6 +319,24 @@ std::vector<InteractionEvent> OnlineRecognizer::finish() {
   std::vector<InteractionEvent> out;
   for (Track& tr : tracks_) finalise(tr);
   emit_ready(now_, true, out);
+  return out;
+}
+
+void OnlineRecognizer::update_provisional() {
+  const auto best = best_candidate();
+  ProvisionalLabel now{now_, {}, 0.0, 0};
+  if (best && best->score < opts_.provisional_limit) now = {now_, best->label, best->score, best->clip};
+  if (now.label == provisional_.label) {
+    if (!now.label.empty()) provisional_.score = now.score, provisional_.clip = now.clip;
+    return;
+  }
+  provisional_ = now;
+  provisional_changes_.push_back(now);
+}
+
+std::vector<ProvisionalLabel> OnlineRecognizer::take_provisional() {
+  std::vector<ProvisionalLabel> out;
+  out.swap(provisional_changes_);
   return out;
 }
 

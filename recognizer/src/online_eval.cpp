@@ -75,4 +75,33 @@ OnlineScore score_events(const std::vector<InteractionEvent>& events,
   return s;
 }
 
+void EarlyScore::add(const EarlyScore& o) {
+  segments += o.segments;
+  right += o.right;
+  for (const auto& [k, v] : o.per_class) {
+    per_class[k].tp += v.tp;
+    per_class[k].fn += v.fn;
+  }
+}
+
+EarlyScore score_early(const std::vector<ProvisionalLabel>& provisional,
+                       const std::vector<TruthSegment>& truth, double fraction,
+                       const std::vector<std::string>& classes) {
+  EarlyScore s;
+  for (const TruthSegment& t : truth) {
+    if (std::find(classes.begin(), classes.end(), t.label) == classes.end()) continue;
+    const double at = t.start + fraction * (t.end - t.start);
+    const ProvisionalLabel* in_force = nullptr;
+    for (const ProvisionalLabel& p : provisional) {
+      if (p.time > at) break;
+      in_force = &p;
+    }
+    const bool ok = in_force && in_force->label == t.label;
+    ++s.segments;
+    s.right += ok;
+    (ok ? s.per_class[t.label].tp : s.per_class[t.label].fn)++;
+  }
+  return s;
+}
+
 }  // namespace bisector::recognizer

@@ -239,6 +239,8 @@ struct OnlinePipeline::Impl {
         for (EventSink* s : sinks) s->on_feature(f);
         if (recognizer) {
           deliver(recognizer->push(f));
+          for (const ProvisionalLabel& pl : recognizer->take_provisional())
+            for (EventSink* s : sinks) s->on_provisional(pl);
           keyframes = recognizer->keyframes();
         }
       }

@@ -94,6 +94,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   }
   finish_signals();
   result.events = std::move(collect.events);
+  result.provisional = std::move(collect.provisional);
   result.features = std::move(collect.features);
   return result;
 }

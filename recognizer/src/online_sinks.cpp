@@ -16,6 +16,11 @@ std::string event_json(const InteractionEvent& e) {
       e.start_frame, e.end_frame, e.keyframes.size());
 }
 
+std::string provisional_json(const ProvisionalLabel& p) {
+  return fmt::format("{{\"type\":\"provisional\",\"time\":{:.4f},\"label\":{},\"score\":{:.4f},\"clip\":{}}}",
+                     p.time, p.label.empty() ? "null" : "\"" + p.label + "\"", p.score, p.clip);
+}
+
 std::string counters_text(const LiveCounters& c) {
   return fmt::format(
       "samples {}  frames {} (invalid {}, held poses {}, rejected poses {})\n"
@@ -84,6 +89,11 @@ JsonLinesSink::~JsonLinesSink() {
 
 void JsonLinesSink::on_event(const InteractionEvent& e) {
   std::fprintf(f_, "%s\n", event_json(e).c_str());
+  std::fflush(f_);
+}
+
+void JsonLinesSink::on_provisional(const ProvisionalLabel& p) {
+  std::fprintf(f_, "%s\n", provisional_json(p).c_str());
   std::fflush(f_);
 }
 

@@ -276,6 +276,13 @@ Pose BvhImporter::to_world(const Pose& file_pose) const {
   return w;
 }
 
+Pose BvhImporter::to_file(const Pose& world_pose) const {
+  Eigen::Vector3d p = world_pose.position;
+  p.z() += floor_ * scale_;
+  const Eigen::Quaterniond from_z_up = to_z_up_.conjugate();
+  return {from_z_up * p / scale_, (from_z_up * world_pose.orientation).normalized()};
+}
+
 void BvhImporter::bone_poses(int frame, std::array<Pose, kBoneCount>& out,
                              std::vector<Pose>& scratch) const {
   bvh_forward_kinematics(*clip_, frame, scratch);

@@ -20,7 +20,9 @@ Result<BvhImportReport> import_bvh_session(const BvhImportRequest& req) {
   if (!im) return im.error();
   BvhImporter& imp = *im;
   RigConfig& rig = imp.rig();
+  if (!req.subject.empty()) rig.subject = req.subject;
 
+  BvhImportReport rep;
   // The object: both a track and a mesh, or neither.
   std::optional<BvhObjectTrack> track;
   if (req.object_track.empty() != req.object_mesh.empty())
@@ -34,9 +36,10 @@ Result<BvhImportReport> import_bvh_session(const BvhImportRequest& req) {
       return Error{"object mesh not found", req.object_mesh, {}, {}};
     const RigConfig def = default_rig();
     ObjectSpec obj;
-    obj.name = fs::path(req.object_mesh).stem().string();
+    rep.mesh_scale_reason = req.mesh_scale ? "given" : "the BVH's scale: the mesh in the track's units";
+    obj.name = req.object_name.empty() ? fs::path(req.object_mesh).stem().string() : req.object_name;
     obj.mesh = fs::absolute(req.object_mesh).lexically_normal().string();
-    obj.mesh_scale = req.mesh_scale ? *req.mesh_scale : def.object ? def.object->mesh_scale : 1.0;
+    obj.mesh_scale = req.mesh_scale ? *req.mesh_scale : imp.scale();
     if (!(obj.mesh_scale > 0.0)) return Error{"mesh scale must be positive", {}, {}, {}};
     if (def.object && !def.object->sensors.empty()) {
       obj.sensors = def.object->sensors;
@@ -46,13 +49,12 @@ Result<BvhImportReport> import_bvh_session(const BvhImportRequest& req) {
     rig.object = obj;
   }
 
-  std::optional<BvhLabel> label;
-  if (!req.label.empty()) {
-    auto l = parse_bvh_label(req.label, clip->frame_count);
+  std::vector<BvhLabel> labels;
+  for (const std::string& spec : req.labels) {
+    auto l = parse_bvh_label(spec, clip->frame_count);
     if (!l) return l.error();
-    label = *l;
-    if (!req.options.keep_first && req.label.find(':') == std::string::npos)
-      label->first = imp.first_frame();
+    if (!req.options.keep_first && spec.find(':') == std::string::npos) l->first = imp.first_frame();
+    labels.push_back(*l);
   }
 
   SessionMetadata meta;
@@ -70,7 +72,6 @@ Result<BvhImportReport> import_bvh_session(const BvhImportRequest& req) {
   meta.extra["bvh.first_frame"] = std::to_string(imp.first_frame());
   if (track) meta.extra["bvh.object_track"] = req.object_track;
 
-  BvhImportReport rep;
   rep.map_name = imp.mapping().name;
   rep.scale = imp.scale();
   rep.scale_reason = imp.scale_reason();
@@ -78,6 +79,7 @@ Result<BvhImportReport> import_bvh_session(const BvhImportRequest& req) {
   rep.height = imp.height();
   rep.first_frame = imp.first_frame();
   rep.object = track.has_value();
+  if (track) rep.mesh_scale = rig.object->mesh_scale;
 
   try {
     SessionWriter w(req.output, meta, rig);
@@ -111,13 +113,13 @@ Result<BvhImportReport> import_bvh_session(const BvhImportRequest& req) {
       rep.samples += batch.size();
       ++rep.frames;
     }
-    if (label) {
+    for (const BvhLabel& l : labels) {
       Annotation a;
-      a.start = imp.time_of(label->first);
-      a.end = imp.time_of(label->last);
-      a.label = label->label;
+      a.start = imp.time_of(l.first);
+      a.end = imp.time_of(l.last);
+      a.label = l.label;
       a.object = meta.object;
-      rep.annotation = w.annotate(a);
+      rep.annotations.push_back(w.annotate(a));
     }
     w.close();
   } catch (const BisectorError& e) {

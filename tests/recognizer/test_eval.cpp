@@ -88,3 +88,45 @@ TEST_CASE("distance matrix, summary and plots", "[eval]") {
     CHECK(std::filesystem::file_size(dir + f) > 100);
   CHECK_FALSE(write_pr_plot("/nonexistent-dir/x.png", {r}).ok());
 }
+
+TEST_CASE("leave-one-subject-out: a query never sees its own subject", "[eval]") {
+  // Subjects A: clips 0 (pick_up), 1 (pick_up), 2 (hold); B: 3 (pick_up), 4 (hold).
+  const std::vector<std::string> labels = {"pick_up", "pick_up", "hold", "pick_up", "hold"};
+  const std::vector<std::string> groups = {"A", "A", "A", "B", "B"};
+  DistanceMatrix d(5, std::vector<double>(5, 1.0));
+  auto set = [&](int i, int j, double v) { d[i][j] = d[j][i] = v; };
+  set(0, 1, 0.01);  // the same subject's pick-up is nearest: leave-one-out would use it
+  set(0, 4, 0.2), set(0, 3, 0.5);
+  set(1, 3, 0.3), set(1, 4, 0.4);
+  set(2, 4, 0.1), set(2, 3, 0.6);
+  set(3, 4, 0.9);
+  const auto loo = evaluate_distances("t", d, labels);
+  CHECK(loo.classes[0].top1 == 3);  // 0 and 1 find each other first; 3 finds 1 first (0.3)
+  const auto loso = evaluate_distances_grouped("t", d, labels, groups);
+  // Query 0 ranks (B only) 4 (0.2), 3 (0.5): relevant 3 at rank 2 -> AP 1/2, top-1 wrong.
+  // Query 1 ranks 3 (0.3), 4: AP 1, right. Query 3 ranks A's 1 (0.3), 0 (0.5), 2: AP 1, right.
+  REQUIRE(loso.classes[0].queries == 3);
+  CHECK(loso.classes[0].ap == Approx((0.5 + 1.0 + 1.0) / 3));
+  CHECK(loso.classes[0].top1 == 2);
+  // hold: query 2 ranks 4 first (AP 1); query 4 ranks A's 0 (0.2), 2 (0.1)... 2 is nearest: AP 1.
+  CHECK(loso.classes[2].ap == Approx(1.0));
+  CHECK(loso.top1 == 4);
+  CHECK(loso.queries == 5);
+}
+
+TEST_CASE("cross-domain retrieval: queries from one set ranked against another", "[eval]") {
+  // Queries q0 (pick_up), q1 (step_over), q2 (other: never a query); items: pick_up, step_over,
+  // pick_up, other.
+  const std::vector<std::string> q = {"pick_up", "step_over", "sit"};
+  const std::vector<std::string> items = {"pick_up", "step_over", "pick_up", "other"};
+  DistanceMatrix d = {{0.3, 0.2, 0.1, 0.9}, {0.5, 0.6, 0.7, 0.1}, {0.1, 0.1, 0.1, 0.1}};
+  const auto r = evaluate_retrieval("t", d, q, items, [](size_t, size_t) { return false; });
+  // q0 ranks 2 (hit), 1, 0 (hit): AP (1 + 2/3) / 2; q1 ranks 3, 0, 1 (hit): AP 1/3.
+  CHECK(r.queries == 2);
+  CHECK(r.classes[0].ap == Approx((1.0 + 2.0 / 3.0) / 2));
+  CHECK(r.classes[0].top1 == 1);
+  CHECK(r.classes[3].ap == Approx(1.0 / 3));
+  CHECK(r.classes[3].top1 == 0);
+  CHECK(r.map == Approx(((1.0 + 2.0 / 3.0) / 2 + 1.0 / 3) / 2));
+  CHECK(r.top1 == 1);
+}

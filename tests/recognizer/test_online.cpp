@@ -167,6 +167,59 @@ TEST_CASE("the online recognizer emits one event of the matching class, not the 
   CHECK_FALSE(events[0].keyframes.empty());
 }
 
+TEST_CASE("the provisional label names the ongoing interaction before its event is final") {
+  PipelineConfig cfg;
+  cfg.keyframes.threshold = 0.01;
+  std::vector<Template> tpls = {
+      tpl_of(1, "pick_up", {0.1, 0.3, 0.5, 0.7}, 0.0, 0.2),
+      tpl_of(3, "put_down", {0.7, 0.5, 0.3, 0.1}, 0.0, 0.2),
+  };
+  std::map<std::string, double> thr = {{"pick_up", 0.01}, {"put_down", 0.01}};
+  RecognizerOptions ro;
+  ro.min_duration = 0.2;
+  ro.provisional_limit = 2.0;
+  OnlineRecognizer rec(tpls, thr, cfg, ro);
+  std::vector<ProvisionalLabel> changes;
+  std::vector<InteractionEvent> events;
+  double t = 0;
+  auto feed = [&](double x, double dur) {
+    for (double e = t + dur; t < e - 1e-9; t += 0.05) {
+      for (auto& ev : rec.push(feat(x, t))) events.push_back(ev);
+      for (auto& p : rec.take_provisional()) changes.push_back(p);
+    }
+  };
+  feed(0.95, 1.0);  // idle, far from both: no provisional label
+  CHECK(changes.empty());
+  CHECK(rec.provisional().label.empty());
+  feed(0.1, 0.2);
+  feed(0.3, 0.2);
+  feed(0.5, 0.2);
+  feed(0.7, 0.2);
+  // By the end of the motion the label is pick_up, before the event (which waits to settle).
+  CHECK(events.empty());
+  CHECK(rec.provisional().label == "pick_up");
+  REQUIRE_FALSE(changes.empty());
+  CHECK(changes.back().label == "pick_up");
+  CHECK(changes.back().time > 1.0);
+  CHECK(changes.back().time <= 1.6 + 1e-9);  // at the latest when the motion's last phase begins
+  feed(0.95, 1.5);  // idle again: the label is withdrawn (an empty change), the event final
+  for (auto& ev : rec.finish()) events.push_back(ev);
+  REQUIRE(events.size() == 1);
+  CHECK(changes.back().label.empty());
+  // Changes are in time order, and each differs from the one before.
+  for (size_t i = 1; i < changes.size(); ++i) {
+    CHECK(changes[i].time >= changes[i - 1].time);
+    CHECK(changes[i].label != changes[i - 1].label);
+  }
+  // Early recognition over them: half-way through a true segment of 1.0-2.4 s is 1.7 s, inside
+  // the motion's last phase: right for a pick-up there, wrong for a put-down.
+  const auto early = score_early(changes, {{"pick_up", 1.0, 2.4}, {"put_down", 1.0, 2.4}}, 0.5);
+  CHECK(early.segments == 2);
+  CHECK(early.right == 1);
+  CHECK(early.per_class.at("pick_up").tp == 1);
+  CHECK(early.per_class.at("put_down").fn == 1);
+}
+
 TEST_CASE("the online recognizer reports each occurrence once, however many templates match it") {
   PipelineConfig cfg;
   cfg.keyframes.threshold = 0.01;

@@ -180,7 +180,7 @@ TEST_CASE("import_bvh_session writes a readable session with object and label") 
   req.output = tmp("115_02.session");
   req.object_track = tmp("track.csv");
   req.object_mesh = tmp("box.obj");
-  req.label = "pick_up:50-300";
+  req.labels = {"pick_up:50-300"};
   auto rep = import_bvh_session(req);
   INFO((rep.ok() ? "" : rep.error().to_string()));
   REQUIRE(rep.ok());

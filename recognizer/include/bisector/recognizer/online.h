@@ -148,6 +148,8 @@ struct RecognizerOptions {
   double keyframe_window = 4.0;
   double history = 120.0;     ///< s of feature frames kept for the events' key-frames
   bool emit_other = false;    ///< emit matches of the "other" class (distractors) as events
+  /// A candidate is the provisional label while its score (distance / threshold) is below this.
+  double provisional_limit = 2.0;
   AlignOptions align;
 };
 
@@ -155,6 +157,16 @@ struct RecognizerOptions {
 struct Candidate {
   std::string label;
   double score = 0.0;
+  int64_t clip = 0;
+};
+
+/// The label of the ongoing interaction before any event is final: from `time` on, the best
+/// alignment ending at the newest frame is of `label` (empty: none within the provisional
+/// limit). Reported when it changes.
+struct ProvisionalLabel {
+  double time = 0.0;   ///< s, stream time of the frame it changed at
+  std::string label;   ///< empty: nothing under the limit
+  double score = 0.0;  ///< distance / class threshold of that alignment
   int64_t clip = 0;
 };
 
@@ -169,6 +181,10 @@ class OnlineRecognizer {
   /// End of stream: everything pending becomes final.
   std::vector<InteractionEvent> finish();
   std::optional<Candidate> best_candidate() const;
+  /// Changes of the provisional label since the last call (in time order), then cleared.
+  std::vector<ProvisionalLabel> take_provisional();
+  /// The provisional label now (empty label: none).
+  const ProvisionalLabel& provisional() const { return provisional_; }
   uint64_t keyframes() const { return kf_.count(); }
   uint64_t invalid_frames() const { return kf_.invalid(); }
   const std::map<std::string, double>& thresholds() const { return thresholds_; }
@@ -200,6 +216,9 @@ class OnlineRecognizer {
   std::vector<Pending> pending_;
   double max_span_ = 0.0;  ///< s, the longest any template's alignment may take
   std::vector<std::tuple<std::string, double, double>> emitted_;  ///< label, start, end of emitted matches
+  ProvisionalLabel provisional_;
+  std::vector<ProvisionalLabel> provisional_changes_;
+  void update_provisional();
 };
 
 }  // namespace bisector::recognizer

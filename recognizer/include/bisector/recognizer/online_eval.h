@@ -39,6 +39,18 @@ OnlineScore score_events(const std::vector<InteractionEvent>& events,
                          const std::vector<std::string>& classes = {"pick_up", "put_down", "hold", "step_over"},
                          double iou_min = 0.5);
 
+/// Early recognition: for each true segment (of `classes`), the provisional label in force at
+/// `fraction` of its way through (the last change at or before that time) against its class.
+struct EarlyScore {
+  int segments = 0, right = 0;
+  std::map<std::string, ClassScore> per_class;  ///< tp = right, fn = wrong or none
+  double rate() const { return segments ? static_cast<double>(right) / segments : 0.0; }
+  void add(const EarlyScore& o);
+};
+EarlyScore score_early(const std::vector<ProvisionalLabel>& provisional,
+                       const std::vector<TruthSegment>& truth, double fraction = 0.5,
+                       const std::vector<std::string>& classes = {"pick_up", "put_down", "hold", "step_over"});
+
 double interval_iou(double a0, double a1, double b0, double b1);
 
 }  // namespace bisector::recognizer

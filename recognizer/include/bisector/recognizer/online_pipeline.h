@@ -59,6 +59,8 @@ class EventSink {
   virtual ~EventSink() = default;
   virtual void on_event(const InteractionEvent& e) = 0;
   virtual void on_tick(const Tick&) {}
+  /// The provisional label changed (OnlineRecognizer::take_provisional), in stream order.
+  virtual void on_provisional(const ProvisionalLabel&) {}
   virtual void on_feature(const pipeline::FrameFeature&) {}
   virtual void close(const LiveCounters&) {}
 };

@@ -32,6 +32,7 @@ struct OnlineRunOptions {
 
 struct OnlineRunResult {
   std::vector<InteractionEvent> events;
+  std::vector<ProvisionalLabel> provisional;  ///< changes of the provisional label, in time order
   LiveCounters counters;
   std::vector<TruthSegment> truth;  ///< the replayed session's annotations, if any
   std::map<std::string, double> thresholds;

@@ -35,6 +35,7 @@ class JsonLinesSink : public EventSink {
   ~JsonLinesSink() override;
   void on_event(const InteractionEvent& e) override;
   void on_feature(const pipeline::FrameFeature& f) override;
+  void on_provisional(const ProvisionalLabel& p) override;
   void close(const LiveCounters& c) override;
 
  private:
@@ -63,10 +64,12 @@ class CollectSink : public EventSink {
  public:
   explicit CollectSink(bool keep_features = false) : keep_features_(keep_features) {}
   void on_event(const InteractionEvent& e) override { events.push_back(e); }
+  void on_provisional(const ProvisionalLabel& p) override { provisional.push_back(p); }
   void on_feature(const pipeline::FrameFeature& f) override {
     if (keep_features_) features.push_back(f);
   }
   std::vector<InteractionEvent> events;
+  std::vector<ProvisionalLabel> provisional;
   std::vector<pipeline::FrameFeature> features;
 
  private:
@@ -75,6 +78,8 @@ class CollectSink : public EventSink {
 
 /// JSON of one event (no key-frames), shared by the sinks and `bisector live --json`.
 std::string event_json(const InteractionEvent& e);
+/// JSON of a provisional label change: {"type":"provisional","time":..,"label":..,...}.
+std::string provisional_json(const ProvisionalLabel& p);
 /// The counters as a human-readable block.
 std::string counters_text(const LiveCounters& c);
 

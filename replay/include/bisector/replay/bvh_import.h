@@ -92,6 +92,8 @@ class BvhImporter {
 
   /// A file-frame pose (units, axes) in world metres with the floor at z = 0.
   Pose to_world(const Pose& file_pose) const;
+  /// The inverse of to_world: a world pose (metres, +Z up, floor at 0) in file units and axes.
+  Pose to_file(const Pose& world_pose) const;
   /// The 14 bone poses (world-from-bone) of BVH frame `frame`; `scratch` holds FK results.
   void bone_poses(int frame, std::array<Pose, kBoneCount>& out, std::vector<Pose>& scratch) const;
   /// Appends, for frame `frame`, one sample per body sensor of the rig: what it reads.
@@ -126,8 +128,15 @@ struct BvhImportRequest {
   std::string map_path;      ///< if set, overrides options.map
   std::string object_track;  ///< CSV, optional; requires object_mesh
   std::string object_mesh;
-  std::optional<double> mesh_scale;  ///< m per mesh unit (default: default rig's, else 1)
-  std::string label;                 ///< CLASS or CLASS:FIRST-LAST (BVH frame numbers), optional
+  /// m per mesh unit. Default: the BVH's own scale, i.e. the mesh is in the same units as the
+  /// object track (what `bisector prop` writes); a mesh in metres needs 1.
+  std::optional<double> mesh_scale;
+  /// The object's name in the session and rig (what the recognizer matches templates by);
+  /// default: the mesh file's stem.
+  std::string object_name;
+  std::string subject;  ///< the subject's name in the session (default: the file's stem)
+  /// Segments to store: CLASS (the whole clip) or CLASS:FIRST-LAST (BVH frame numbers).
+  std::vector<std::string> labels;
 };
 struct BvhImportReport {
   std::string map_name;
@@ -139,7 +148,9 @@ struct BvhImportReport {
   int first_frame = 0;
   uint64_t samples = 0;
   bool object = false;
-  std::optional<uint32_t> annotation;
+  double mesh_scale = 0.0;  ///< m per mesh unit used (with an object)
+  std::string mesh_scale_reason;
+  std::vector<uint32_t> annotations;  ///< ids of the segments stored, in --label order
 };
 /// Parses a --label value against a clip of `frame_count` frames: class, first, last frame.
 struct BvhLabel {
