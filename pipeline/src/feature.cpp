@@ -21,6 +21,7 @@
 #include <bisector/pipeline/pfh.h>
 
 #include <Eigen/Geometry>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
@@ -196,9 +197,16 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
     const Bone bone = static_cast<Bone>(b);
     for (size_t k = body.bone_begin(bone); k < body.bone_end(bone); ++k) d_min = std::min(d_min, nearest(k));
   }
-  if (!(0.5 * d_min < out.D)) {
+  // No ridge can weigh anything when even the closest pair's bound, (1 - d_min / 2D)^n, is
+  // negligible (kMinBestWeight): an object metres away. Before the far shell (issue 13) the
+  // shell cut such ridges off; now they would be kept with weights of 1e-30 and normalised
+  // into a feature made of rounding.
+  const double best_possible =
+      0.5 * d_min < out.D ? std::pow(1.0 - 0.5 * d_min / out.D, cfg.feature.distance_exponent) : 0.0;
+  if (!(best_possible > kMinBestWeight)) {
     tm.cull = since(t);
-    return invalid("empty IBS: the object is too far from the body for any ridge to weigh");
+    return invalid(fmt::format("empty IBS: the object is {:.2f} m from the body, too far for any ridge to weigh",
+                               d_min));
   }
   // Sites whose every ridge has w_distance below cull_weight times the frame's best possible,
   // (1 - d_min / 2D)^n, are left out: those with nn >= keep_below.

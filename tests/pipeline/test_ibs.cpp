@@ -251,3 +251,60 @@ TEST_CASE("the Fibonacci shell is on the sphere and mirror-symmetric", "[ibs]") 
     CHECK(closest > 0.75 * std::sqrt(4 * M_PI / n));
   }
 }
+
+namespace {
+// Per (body sample, object sample) pair, the weight of its ridge.
+std::map<std::pair<int, int>, double> ridge_weights(const FrameIbs& a) {
+  std::map<std::pair<int, int>, double> out;
+  for (size_t k = 0; k < a.ibs.ridges.size(); ++k) {
+    const auto& r = a.ibs.ridges[k];
+    out[{a.site_sample[r.body_site], a.site_sample[r.object_site]}] = a.weights[k];
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("the bounding shell loses no weighted ridge of a floor contact (far-shell reference)", "[ibs]") {
+  // A low box (0.4 x 0.3 x 0.1 m) on the floor beside the right foot: the scene's bounding box
+  // reaches out to it, so a shell sphere of half the diagonal passes just round its far corners
+  // and shell sites become Delaunay neighbours of the foot-box contact (issue 13 measured 8.7%
+  // of a real step-over frame's weight lost that way).
+  const RigConfig rig = test::test_rig();
+  RigFrame f = test::rest_frame(rig);
+  const Eigen::Vector3d foot = f.bone(Bone::right_foot).position;
+  f.object.position = Eigen::Vector3d(foot.x(), foot.y() - 0.30, 0.05);
+  auto box = test::box_object({0.2, 0.15, 0.05}, 1000);
+  auto analyse = [&](double factor) {
+    PipelineConfig cfg;
+    cfg.ibs.shell_radius_factor = factor;
+    return FeatureEngine(rig, cfg, box).analyse(f);
+  };
+  const PipelineConfig defaults = default_pipeline_config();
+  const FrameIbs ref = analyse(20.0);  // far shell: the reference
+  const FrameIbs cur = analyse(defaults.ibs.shell_radius_factor);
+  REQUIRE(ref.feature.valid);
+  REQUIRE(cur.feature.valid);
+  const auto rw = ridge_weights(ref), cw = ridge_weights(cur);
+  double top = 0;
+  for (const auto& [k, w] : rw) top = std::max(top, w);
+  // Every ridge of the reference with weight is in the default shell's IBS, with its weight.
+  int weighted = 0;
+  for (const auto& [k, w] : rw) {
+    if (w < 1e-9 * top) continue;
+    ++weighted;
+    auto it = cw.find(k);
+    INFO("ridge of body sample " << k.first << " and object sample " << k.second << ", weight " << w / top
+                                 << " of the largest");
+    REQUIRE(it != cw.end());
+    CHECK(it->second == Approx(w).epsilon(1e-9));
+  }
+  CHECK(weighted > 100);
+  CHECK(cur.feature.ibs.weight == Approx(ref.feature.ibs.weight).epsilon(1e-9));
+  for (int r = 0; r < pipeline::kLevelCount; ++r)
+    for (size_t i = 0; i < ref.feature.V[r].size(); ++i)
+      CHECK(cur.feature.V[r][i] == Approx(ref.feature.V[r][i]).margin(1e-6));
+  // The frame is one that tells: the old shell (0.5 of the diagonal) dropped weighted ridges
+  // (4.7% of the weight here).
+  const FrameIbs old = analyse(0.5);
+  CHECK(old.feature.ibs.weight < ref.feature.ibs.weight * (1 - 0.01));
+}

@@ -15,7 +15,7 @@ struct SamplingConfig {
 };
 
 struct IbsConfig {
-  double shell_radius_factor = 0.5;    ///< shell sphere radius / scene bounding-box diagonal
+  double shell_radius_factor = 2.0;    ///< shell sphere radius / scene bounding-box diagonal
   double shell_sites_fraction = 0.1;   ///< shell sites = fraction * (body + object samples, culled or not)
   int shell_sites_min = 200;
   bool cull = true;                    ///< leave out body and object samples that cannot weigh

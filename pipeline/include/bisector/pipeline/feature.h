@@ -22,6 +22,10 @@ namespace bisector::pipeline {
 inline constexpr std::array<int, 5> kLevelSizes = {2, 6, 14, 28, 38};
 inline constexpr int kLevelCount = 5;
 inline constexpr int kPfhBins = 125;
+/// A frame whose best possible ridge weight, (1 - d_min / 2D)^n for the closest body-object
+/// sample pair, is below this has an empty IBS (the object is too far away to interact:
+/// about 0.75 of the scene's half-diagonal D apart, 1.5-2 m for a standing subject).
+inline constexpr double kMinBestWeight = 1e-12;
 
 /// What the IBS of one frame looked like (for logs, sanity checks and the benchmark).
 struct IbsSummary {
