@@ -4,10 +4,12 @@
 #include <bisector/recognizer/online_run.h>
 #include <bisector/recognizer/online_setup.h>
 #include <bisector/recognizer/online_sinks.h>
+#include <bisector/replay/session.h>
 
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <fstream>
 #include <iostream>
@@ -26,11 +28,13 @@ struct EvalOnlineArgs {
   std::string object;
   bool verbose = false;
   bool explain = false;
+  bool calibrate_by_subject = false;
 };
 
 // One session's replay, kept for re-running the recognizer under other settings.
 struct Replayed {
   std::string file;
+  std::string subject;  // from the session's metadata (for --calibrate-by subject)
   std::vector<pipeline::FrameFeature> features;
   std::vector<recognizer::TruthSegment> truth;
   std::string object;  // the templates' object ("" = all)
@@ -64,6 +68,53 @@ std::vector<recognizer::InteractionEvent> rerun(const Replayed& r, Setups& setup
     for (auto& e : rec.push(f)) out.push_back(std::move(e));
   for (auto& e : rec.finish()) out.push_back(std::move(e));
   return out;
+}
+
+std::string session_subject(const std::string& file) {
+  auto r = replay::SessionReader::open(file);
+  if (!r) throw BisectorError(r.error());
+  return (*r)->header().metadata.subject;
+}
+
+// Per-lab threshold calibration, measured honestly: for each subject, the threshold scale of
+// `grid` with the best F1 on the other subjects' sessions is applied to this subject's.
+void calibrate_by_subject(const std::vector<Replayed>& kept, const PipelineConfig& cfg, const std::string& db,
+                          const std::vector<double>& grid) {
+  std::map<std::string, std::vector<const Replayed*>> by;
+  for (const auto& r : kept) by[r.subject].push_back(&r);
+  if (by.size() < 2) throw BisectorError("--calibrate-by subject needs sessions of at least two subjects");
+  // Scores per scale per session, computed once.
+  std::map<double, std::vector<recognizer::OnlineScore>> score;
+  for (double sc : grid) {
+    PipelineConfig c = cfg;
+    c.recognizer.threshold_scale = sc;
+    Setups setups(db, c);
+    for (const auto& r : kept) score[sc].push_back(recognizer::score_events(rerun(r, setups), r.truth));
+  }
+  auto pooled = [&](double sc, const std::function<bool(size_t)>& use) {
+    recognizer::OnlineScore t;
+    for (size_t i = 0; i < kept.size(); ++i)
+      if (use(i)) t.add(score[sc][i]);
+    t.finalise();
+    return t;
+  };
+  std::cout << fmt::format("\nthreshold scale calibrated on the other subjects (grid:{}):\n",
+                           [&] { std::string g; for (double x : grid) g += fmt::format(" {:g}", x); return g; }());
+  std::cout << fmt::format("{:<10} {:>8} {:>5} {:>4} {:>4} {:>4}\n", "subject", "scale", "F1-in", "TP", "FP", "FN");
+  recognizer::OnlineScore held;
+  for (const auto& [subject, sessions] : by) {
+    double best = grid.front(), best_f1 = -1;
+    for (double sc : grid) {
+      const auto t = pooled(sc, [&](size_t i) { return kept[i].subject != subject; });
+      if (t.f1 > best_f1 + 1e-12) best = sc, best_f1 = t.f1;
+    }
+    const auto h = pooled(best, [&](size_t i) { return kept[i].subject == subject; });
+    held.add(h);
+    std::cout << fmt::format("{:<10} {:>8.3f} {:>5.2f} {:>4} {:>4} {:>4}\n", subject, best, best_f1, h.tp, h.fp, h.fn);
+  }
+  held.finalise();
+  std::cout << fmt::format("held-out subjects pooled: precision {:.3f}  recall {:.3f}  F1 {:.3f}\n", held.precision,
+                           held.recall, held.f1);
 }
 
 void explain(const std::vector<Replayed>& kept, Setups& setups) {
@@ -124,6 +175,10 @@ void register_eval_online(CLI::App& app) {
                   "With --sweep: also these recognizer.max_wait values, s (how long a match may wait "
                   "for a better overlapping one: latency against F1)");
   cmd->add_flag("-v,--verbose", a->verbose, "Print every event and true segment");
+  cmd->add_flag("--calibrate-by-subject", a->calibrate_by_subject,
+                "Per-lab threshold calibration, scored on held-out subjects: for each subject (the "
+                "sessions' metadata), the --sweep scale with the best F1 on the other subjects' "
+                "sessions is applied to its own; prints the chosen scales and the pooled held-out F1");
   cmd->add_flag("--explain", a->explain,
                 "For every true segment, the best aligned distance of each class's templates over "
                 "the stream's frames inside it (+-0.5 s), against the class threshold (why a "
@@ -165,11 +220,11 @@ void register_eval_online(CLI::App& app) {
       o.console = false;
       o.log_to_db = false;
       o.object = a->object;
-      o.keep_features = !a->sweep.empty() || a->explain;
+      o.keep_features = !a->sweep.empty() || a->explain || a->calibrate_by_subject;
       o.handle_signals = false;
       auto r = recognizer::run_online(o);
       if (o.keep_features)
-        kept.push_back({files[i], std::move(r.features), r.truth, r.object});
+        kept.push_back({files[i], session_subject(files[i]), std::move(r.features), r.truth, r.object});
       auto s = recognizer::score_events(r.events, r.truth);
       total.add(s);
       const auto es = recognizer::score_early(r.provisional, r.truth, 0.5);
@@ -213,6 +268,10 @@ void register_eval_online(CLI::App& app) {
     if (a->explain) {
       Setups setups(a->db, cfg);
       explain(kept, setups);
+    }
+    if (a->calibrate_by_subject) {
+      if (a->sweep.empty()) throw BisectorError("--calibrate-by subject needs the candidate scales as --sweep");
+      calibrate_by_subject(kept, cfg, a->db, a->sweep);
     }
     if (!a->sweep.empty()) {
       std::cout << fmt::format("\n{:>8} {:>6} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "wait",

@@ -23,6 +23,7 @@ void register_synth(CLI::App& app) {
     int clips = 185, sessions = 1, interactions = 6, threads = 2;
     double rate = 120.0;
     bool continuous = false;
+    bool no_shape = false, no_sensor = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand(
@@ -57,6 +58,14 @@ void register_synth(CLI::App& app) {
                   "With --continuous: the object of every session (large_bin, small_bin, box, "
                   "chair, table, broom, tube, hula_hoop, pistol, rifle, ball, book, cup, hat); "
                   "default: a different one per session");
+  cmd->add_flag("--no-shape-variation", o->no_shape,
+                "Every subject with the default rig's proportions, only scaled to its height (the "
+                "generator before issue 13); by default each subject's torso, arm and leg lengths "
+                "vary by N(1, 0.04) and their girths by N(1, 0.08)");
+  cmd->add_flag("--no-sensor-variation", o->no_sensor,
+                "No sensor slip (8 mm / 2 deg per axis off the calibrated offsets), no distortion "
+                "growing with range beyond 1 m from the transmitter (4 mm / 0.5 deg per m^2), no "
+                "host-time jitter (0.5 ms): only noise, dropouts and distortion episodes");
   cmd->add_option("--preview", o->preview,
                   "Also draw PNG previews into this directory: the first clip of every class "
                   "(or every continuous session), a few frames side by side");
@@ -77,6 +86,7 @@ void register_synth(CLI::App& app) {
       co.interactions = o->interactions;
       co.rate = o->rate;
       co.object = o->object;
+      co.variation = {!o->no_shape, !o->no_sensor};
       const auto paths = synth::generate_continuous(o->out, co);
       for (const auto& p : paths) std::cout << p << "\n";
       if (!o->preview.empty()) {
@@ -96,6 +106,7 @@ void register_synth(CLI::App& app) {
     dopt.clips = o->clips;
     dopt.rate = o->rate;
     dopt.threads = o->threads;
+    dopt.variation = {!o->no_shape, !o->no_sensor};
     int last = -1;
     const auto rep = synth::generate_dataset(o->out, dopt, [&](int done, int total) {
       if (done / 20 != last / 20 || done == total) {

@@ -4,6 +4,8 @@
 #include "synth_sensors.h"
 
 #include <bisector/replay/synth.h>
+
+#include <algorithm>
 #include <bisector/result.h>
 
 #include <filesystem>
@@ -95,6 +97,12 @@ Script plan_continuous(const ContinuousOptions& opts, int k, ClipSpec& spec) {
   spec.subject.height = rng.uniform(1.5, 1.95);
   spec.subject.build = rng.uniform(0.9, 1.1);
   spec.subject.left_handed = rng.chance(0.25);
+  if (opts.variation.shape) {
+    Rng shape(mix_seed(opts.seed, 980 + k));  // own stream: the draws above are unchanged
+    for (double& v : spec.subject.proportions) v = std::clamp(1.0 + kProportionSigma * shape.normal(), 0.9, 1.1);
+    for (double& v : spec.subject.girth) v = std::clamp(1.0 + kGirthSigma * shape.normal(), 0.8, 1.2);
+  }
+  if (!opts.variation.sensors) spec.realism = without_sensor_variation(spec.realism);
   spec.speed = rng.uniform(0.8, 1.25);
   spec.rate = opts.rate;
   spec.seed = mix_seed(opts.seed, 950 + k);

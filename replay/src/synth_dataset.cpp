@@ -5,6 +5,7 @@
 
 #include "synth_rng.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -74,7 +75,15 @@ std::vector<std::string> variants_for(const std::string& o, InteractionClass cls
   return {};
 }
 
-std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate) {
+SensorRealism without_sensor_variation(SensorRealism r) {
+  r.slip_sigma = r.slip_angle_sigma_deg = 0.0;
+  r.distortion_gain = r.distortion_angle_gain_deg = 0.0;
+  r.time_jitter = 0.0;
+  return r;
+}
+
+std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate, Variation variation) {
+  const bool shape_variation = variation.shape;
   if (n <= 0) throw BisectorError("synthetic dataset: the number of clips must be positive");
   // The table expanded to 185 (object, class, variant) entries.
   struct Entry {
@@ -88,7 +97,7 @@ std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate) {
     for (int k = 0; k < c.count; ++k) base.push_back({c.object, c.cls, vs[k % vs.size()]});
   }
   // A small pool of subjects, as in a lab.
-  Rng srng(mix_seed(seed, 7));
+  Rng srng(mix_seed(seed, 7)), shape(mix_seed(seed, 8));
   std::vector<SubjectSpec> subjects;
   for (int i = 0; i < 8; ++i) {
     SubjectSpec s;
@@ -96,6 +105,9 @@ std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate) {
     s.height = 1.50 + 0.45 * (i + srng.uniform()) / 8.0;
     s.build = srng.uniform(0.9, 1.1);
     s.left_handed = srng.chance(0.25);
+    for (double& v : s.proportions) v = std::clamp(1.0 + kProportionSigma * shape.normal(), 0.9, 1.1);
+    for (double& v : s.girth) v = std::clamp(1.0 + kGirthSigma * shape.normal(), 0.8, 1.2);
+    if (!shape_variation) s.proportions.fill(1.0), s.girth.fill(1.0);
     subjects.push_back(s);
   }
   const int total = static_cast<int>(base.size());
@@ -121,6 +133,7 @@ std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate) {
     c.on_table = c.variant == "pick_table";
     c.rate = rate;
     c.seed = mix_seed(seed, 50000 + i);
+    if (!variation.sensors) c.realism = without_sensor_variation(c.realism);
     out.push_back(c);
   }
   return out;
@@ -199,7 +212,7 @@ DatasetReport generate_dataset(const std::string& dir, const DatasetOptions& opt
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir))
     throw BisectorError(Error{"cannot create the output directory", dir, {}, {}});
-  const auto specs = default_dataset_specs(opts.seed, opts.clips, opts.rate);
+  const auto specs = default_dataset_specs(opts.seed, opts.clips, opts.rate, opts.variation);
   const int total = static_cast<int>(specs.size());
   DatasetReport rep;
   rep.rows.resize(total);

@@ -143,7 +143,10 @@ std::string offenders(std::vector<Worst> per_clip, double bound) {
 }  // namespace
 
 TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
-  const auto specs = default_dataset_specs(1, 185, 20.0);
+  // Bodies vary as by default (shape variation on); the sensors without their slip and range
+  // distortion, so that the readings can be held to the noise model (the sensor variation has
+  // its own test below; it changes readings only, never the true motion checked here).
+  const auto specs = default_dataset_specs(1, 185, 20.0, Variation{true, false});
   std::set<std::string> fingerprints;
   double worst_joint = 0, worst_foot = 0, worst_rest = 0;
   std::vector<Worst> holds, pens, misses, floors;
@@ -309,6 +312,7 @@ TEST_CASE("synth: same seed, same bytes; threads do not matter; default rate on 
 
 TEST_CASE("synth: sensors show noise, dropouts and distortion flags at about the set rates") {
   ClipSpec spec = default_dataset_specs(3, 185, 120.0)[20];
+  spec.realism = without_sensor_variation(spec.realism);
   spec.realism.dropout_rate = 0.5;
   spec.realism.distortion_rate = 0.5;
   const SynthClip clip = simulate_clip(spec);
@@ -330,6 +334,76 @@ TEST_CASE("synth: sensors show noise, dropouts and distortion flags at about the
   const double mean = err / n_ok;
   CHECK(mean > 0.0005);
   CHECK(mean < 0.0015);  // about 1 mm
+}
+
+TEST_CASE("synth: sensor variation is a constant slip per sensor and a distortion growing with range") {
+  ClipSpec base = default_dataset_specs(3, 185, 120.0)[20];
+  base.realism.dropout_rate = base.realism.distortion_rate = 0.0;
+  ClipSpec plain = base;
+  plain.realism = without_sensor_variation(base.realism);
+  const SynthClip ref = simulate_clip(plain);
+  // Readings of the same sensor in the same frame, by sensor id and frame.
+  auto index = [](const SynthClip& c) {
+    std::map<std::pair<uint16_t, uint64_t>, const SensorSample*> m;
+    for (const auto& s : c.session.samples) m[{s.sensor_id, s.frame_no}] = &s;
+    return m;
+  };
+  const auto r = index(ref);
+  SECTION("slip alone: the reading is the plain one times a fixed offset, per sensor") {
+    ClipSpec slip = plain;
+    slip.realism.slip_sigma = 0.008;
+    slip.realism.slip_angle_sigma_deg = 2.0;
+    const SynthClip c = simulate_clip(slip);
+    std::map<uint16_t, Pose> first;
+    double largest = 0;
+    for (const auto& s : c.session.samples) {
+      const SensorSample& o = *r.at({s.sensor_id, s.frame_no});
+      const Pose off = Pose{o.position, o.orientation}.inverse() * Pose{s.position, s.orientation};
+      auto [it, fresh] = first.emplace(s.sensor_id, off);
+      largest = std::max(largest, off.position.norm());
+      // The same offset every frame, up to the orientation noise of the plain reading it is seen
+      // from (0.12 deg per axis: under 0.015 rad at 4 sigma, so 1.5% of the offset).
+      CHECK((off.position - it->second.position).norm() < 0.015 * it->second.position.norm() + 1e-6);
+      CHECK(off.orientation.angularDistance(it->second.orientation) < 3e-3);
+    }
+    CHECK(largest > 0.002);  // sensors really moved
+    CHECK(largest < 0.05);   // within 4 sigma per axis (8 mm) in 3-D
+  }
+  SECTION("range distortion alone: zero within the free radius, gain * excess^2 beyond") {
+    ClipSpec dist = plain;
+    dist.realism.distortion_gain = 0.004;
+    dist.realism.distortion_free_radius = 1.0;
+    const SynthClip c = simulate_clip(dist);
+    int inside = 0, outside = 0;
+    for (const auto& s : c.session.samples) {
+      const SensorSample& o = *r.at({s.sensor_id, s.frame_no});
+      const double range = (o.position - dist.realism.source).norm();
+      const double err = (s.position - o.position).norm();
+      // The plain reading carries noise: the distortion is decided from the noise-free pose,
+      // so compare within the noise (1 mm) around the model.
+      const double excess = std::max(0.0, range - 1.0);
+      CHECK(err == Approx(0.004 * excess * excess).margin(0.0005));
+      ++(excess > 0.05 ? outside : inside);
+    }
+    CHECK(inside > 0);
+    CHECK(outside > 0);
+  }
+  SECTION("time jitter moves host times only, by about the set sigma") {
+    ClipSpec jit = plain;
+    jit.realism.time_jitter = 0.0005;
+    const SynthClip c = simulate_clip(jit);
+    double sq = 0;
+    size_t n = 0;
+    for (const auto& s : c.session.samples) {
+      const SensorSample& o = *r.at({s.sensor_id, s.frame_no});
+      CHECK(s.device_time == o.device_time);
+      sq += (s.host_time - o.host_time) * (s.host_time - o.host_time);
+      ++n;
+    }
+    const double sigma = std::sqrt(sq / n);
+    CHECK(sigma > 0.0003);
+    CHECK(sigma < 0.0007);
+  }
 }
 
 TEST_CASE("synth: continuous sessions hold ordered, separate true segments") {

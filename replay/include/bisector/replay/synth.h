@@ -8,6 +8,8 @@
 #include <bisector/replay/session.h>
 #include <bisector/replay/synth_body.h>
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -33,7 +35,36 @@ struct SensorRealism {
   double distortion_rate = 0.015;   ///< distortion episodes per sensor per second
   double distortion_seconds = 0.3;  ///< mean episode length
   double distortion_bias = 0.004;   ///< m, extra position error while distorted
+  /// Calibration offsets: each sensor sits off where the rig's sensor-to-bone offset says (it
+  /// slipped on the strap, or was calibrated in a slightly different pose), by N(0, sigma) per
+  /// axis, drawn once per sensor and clip. The recorded rig keeps the nominal offsets, as a
+  /// real calibration file would.
+  double slip_sigma = 0.008;        ///< m, per axis
+  double slip_angle_sigma_deg = 2.0;  ///< per axis
+  /// Field distortion growing with the distance r from the transmitter (at `source`): beyond
+  /// `distortion_free_radius`, a position error of distortion_gain * (r - r0)^2 along the radial
+  /// direction and an orientation error of distortion_angle_gain_deg * (r - r0)^2 about a fixed
+  /// axis per sensor (magnetic trackers degrade with the 4th power of range; near metal,
+  /// sooner).
+  Eigen::Vector3d source{0.0, 0.0, 1.0};
+  double distortion_free_radius = 1.0;     ///< m
+  double distortion_gain = 0.004;          ///< m per m^2 beyond the free radius
+  double distortion_angle_gain_deg = 0.5;  ///< degrees per m^2 beyond the free radius
+  double time_jitter = 0.0005;             ///< s, host-time jitter of a device frame (sigma, clamped to 4 sigma)
 };
+
+/// Between-subject variation of the default dataset's bodies (SubjectSpec::proportions, girth).
+inline constexpr double kProportionSigma = 0.04;
+inline constexpr double kGirthSigma = 0.08;
+
+/// What the default dataset varies beyond the paper's make-up, so that the synthetic database
+/// spans what real rigs vary (docs/real-motion.md). Both on by default.
+struct Variation {
+  bool shape = true;    ///< per-subject segment proportions and girth
+  bool sensors = true;  ///< sensor slip, distortion growing with range, timing jitter
+};
+/// SensorRealism with the `Variation::sensors` terms off (the generator before issue 13).
+SensorRealism without_sensor_variation(SensorRealism r);
 
 /// Everything that determines one clip (the same spec gives the same bytes).
 struct ClipSpec {
@@ -88,13 +119,15 @@ std::vector<std::string> variants_for(const std::string& object, InteractionClas
 
 /// The clips of the default dataset: n = 185 gives exactly the table; fewer takes an evenly
 /// spread subset, more repeats the table with fresh parameters.
-std::vector<ClipSpec> default_dataset_specs(uint64_t seed = 1, int n = 185, double rate = 120.0);
+std::vector<ClipSpec> default_dataset_specs(uint64_t seed = 1, int n = 185, double rate = 120.0,
+                                           Variation variation = {});
 
 struct DatasetOptions {
   uint64_t seed = 1;
   int clips = 185;
   double rate = 120.0;
   int threads = 2;  ///< worker threads (the output does not depend on it)
+  Variation variation;
 };
 
 /// One manifest row.
@@ -128,6 +161,7 @@ struct ContinuousOptions {
   int interactions = 6;  ///< per session
   double rate = 120.0;
   std::string object;    ///< empty: a different object per session
+  Variation variation;
 };
 SynthClip simulate_continuous(const ContinuousOptions& opts, int session_index);
 /// Writes dir/continuous_<k>.bsn and dir/continuous.tsv (the segments). Returns the paths.

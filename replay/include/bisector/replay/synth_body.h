@@ -17,6 +17,15 @@ struct SubjectSpec {
   double height = 1.75;      ///< m, 1.50..1.95 in the default dataset
   double build = 1.0;        ///< multiplies every bone radius (0.9..1.1): slim to stocky
   bool left_handed = false;  ///< the dominant hand does one-handed grasps and leads
+  /// Segment proportions: lengths of the torso, upper arms, forearms, thighs and shins relative
+  /// to the height-scaled default rig (1 = the default's). Torso, thighs and shins are then
+  /// renormalised together so that the standing height stays `height`: they vary the build's
+  /// proportions, not its size. The default dataset draws each from N(1, 0.04) per subject
+  /// (adults' segment-length ratios vary by 3-5%; real CMU skeletons, docs/real-motion.md,
+  /// differ from the default rig by more in the torso).
+  std::array<double, 5> proportions{1.0, 1.0, 1.0, 1.0, 1.0};
+  /// Girth of the torso, arms and legs relative to `build` (1 = uniform); N(1, 0.08) per subject.
+  std::array<double, 3> girth{1.0, 1.0, 1.0};
 };
 
 /// The subject's rig: the default rig (config/rig/default.toml, a 1.75 m subject) with every
