@@ -96,7 +96,12 @@ struct Set {
   RigConfig rig;
   std::vector<RigFrame> frames;
   std::unique_ptr<FeatureEngine> culled, full;
+  std::unique_ptr<FeatureEngine> near_shell;  // the culled engine with the shell before issue 13
 };
+
+// The shell radius before issue 13 (0.5 of the scene's diagonal; it cut floor contacts): the
+// far shell's cost is measured against it in the same run.
+constexpr double kNearShellFactor = 0.5;
 
 struct Data {
   std::string source;
@@ -156,6 +161,9 @@ bool synthetic_sets(Data& d) {
     auto shared = std::make_shared<const ObjectModel>(std::move(object).value());
     s.culled = std::make_unique<FeatureEngine>(s.rig, culled_cfg, shared);
     s.full = std::make_unique<FeatureEngine>(s.rig, full_cfg, shared);
+    PipelineConfig near_cfg = culled_cfg;
+    near_cfg.ibs.shell_radius_factor = kNearShellFactor;
+    s.near_shell = std::make_unique<FeatureEngine>(s.rig, near_cfg, shared);
     d.sets.push_back(std::move(s));
   }
   d.source = "synthetic dataset (replay::synth), " + std::to_string(d.sets.size()) + " clips";
@@ -175,6 +183,9 @@ bool cmu_sets(Data& d) {
     auto obj = test::box_object({0.2, 0.15, 0.15}, culled_cfg.sampling.object_samples);
     s.culled = std::make_unique<FeatureEngine>(s.rig, culled_cfg, obj);
     s.full = std::make_unique<FeatureEngine>(s.rig, full_cfg, obj);
+    PipelineConfig near_cfg = culled_cfg;
+    near_cfg.ibs.shell_radius_factor = kNearShellFactor;
+    s.near_shell = std::make_unique<FeatureEngine>(s.rig, near_cfg, obj);
     d.sets.push_back(std::move(s));
   }
   d.source = "CMU BVH with a scripted box";
@@ -295,7 +306,8 @@ void summary() {
     return;
   }
   const int reps = 3;
-  double cpu_culled = 0, cpu_full = 0, cpu_delaunay = 0, wall_culled = 0, wall_delaunay = 0;
+  double cpu_culled = 0, cpu_full = 0, cpu_delaunay = 0, wall_culled = 0, wall_delaunay = 0, cpu_near = 0;
+  double lost_weight = 0, ref_weight = 0;
   FeatureTimings st{};
   long frames = 0, peak_sum = 0, peak_max = 0;
   long body_sites = 0, object_sites = 0, shell_sites = 0, sites_full = 0, valid = 0;
@@ -342,6 +354,15 @@ void summary() {
         c0 = cpu_now();
         benchmark::DoNotOptimize(s.full->compute(f));
         cpu_full += cpu_now() - c0;
+        if (s.near_shell) {
+          c0 = cpu_now();
+          const FrameFeature nf = s.near_shell->compute(f);
+          cpu_near += cpu_now() - c0;
+          if (r == 0 && a.feature.valid) {
+            ref_weight += a.feature.ibs.weight;
+            lost_weight += std::max(0.0, a.feature.ibs.weight - (nf.valid ? nf.ibs.weight : 0.0));
+          }
+        }
         ++frames;
       }
     }
@@ -360,6 +381,11 @@ void summary() {
               "(goal <= 1.3)\n",
               cpu_culled / cpu_delaunay, wall_culled / wall_delaunay);
   std::printf("(b) full input / culled input = %.2fx CPU (goal >= 3x)\n", cpu_full / cpu_culled);
+  if (cpu_near > 0)
+    std::printf("(c) shell at %.1f x diagonal / at %.1f (before issue 13) = %.3f CPU (goal <= 1.10); the "
+                "near shell lost %.2f%% of these frames' IBS weight\n",
+                PipelineConfig{}.ibs.shell_radius_factor, kNearShellFactor, cpu_culled / cpu_near,
+                ref_weight > 0 ? 100.0 * lost_weight / ref_weight : 0.0);
   std::printf("frames per second per core = %.1f CPU, %.1f wall (goal >= 30)\n", frames / cpu_culled,
               frames / wall_culled);
 #if BISECTOR_COUNT_HEAP
