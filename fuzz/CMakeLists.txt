@@ -15,6 +15,7 @@ set(parser_srcs
     drivers/src/polhemus/codec.cpp
     drivers/src/polhemus/records.cpp
     drivers/src/flock/codec.cpp
+    replay/src/bvh_object.cpp
     replay/src/bvh_parser.cpp
     replay/src/session_codec.cpp
     replay/src/session_reader.cpp
