@@ -1,5 +1,5 @@
 // libFuzzer target for the object track CSV of `import bvh --object-track` (what `bisector prop`
-// writes) and the --label spec: any bytes give a track or an Error with a line, never a crash;
+// writes) and the --label spec: any bytes give a track or an Error naming the file and line, never a crash;
 // every pose of a parsed track is finite with a unit quaternion, every frame in range.
 #include <bisector/replay/bvh_import.h>
 
@@ -14,7 +14,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   constexpr int kFrames = 1000;
   auto t = replay::parse_object_track(text, "fuzz.csv", kFrames);
   if (!t.ok()) {
-    if (!t.error().line) std::abort();  // every error names its line
+    // Every error names the file, and its line unless there is no header row at all.
+    if (t.error().where != "fuzz.csv") std::abort();
+    if (!t.error().line && t.error().message.find("no header") == std::string::npos) std::abort();
   } else {
     for (const auto& [frame, pose] : t->poses) {
       if (frame < 0 || frame >= kFrames) std::abort();
