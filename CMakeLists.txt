@@ -24,6 +24,21 @@ option(BISECTOR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(BISECTOR_TESTS "Build the Catch2 tests" ON)
 option(BISECTOR_BENCH "Build the benchmarks" ON)
 option(BISECTOR_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+# The Python module (python/, pybind11): on by default where pybind11 and numpy are found,
+# except in sanitizer builds (the interpreter is not instrumented).
+# Debian's interpreter (its python3-numpy, python3-pytest) rather than one found first on PATH.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy QUIET)
+find_package(pybind11 CONFIG QUIET)
+set(bisector_python_default OFF)
+if(pybind11_FOUND AND Python3_NumPy_FOUND AND NOT BISECTOR_SANITIZE)
+  set(bisector_python_default ON)
+endif()
+option(BISECTOR_PYTHON "Build the Python module (pybind11, numpy)" ${bisector_python_default})
+set(BISECTOR_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
+    "Where the Python module is installed, relative to the prefix (Debian's layout)")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(BisectorDeps)
@@ -38,6 +53,9 @@ add_subdirectory(replay)
 add_subdirectory(pipeline)
 add_subdirectory(recognizer)
 add_subdirectory(apps)
+if(BISECTOR_PYTHON)
+  add_subdirectory(python)
+endif()
 if(BISECTOR_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -48,9 +66,10 @@ endif()
 if(BISECTOR_FUZZ)
   add_subdirectory(fuzz)
 endif()
+include(BisectorInstall)
 
 message(STATUS "bisector options:")
-foreach(opt BISECTOR_SANITIZE BISECTOR_TESTS BISECTOR_BENCH BISECTOR_FUZZ
+foreach(opt BISECTOR_SANITIZE BISECTOR_TESTS BISECTOR_BENCH BISECTOR_FUZZ BISECTOR_PYTHON
             BISECTOR_WITH_LIBUSB BISECTOR_WITH_SOCKETCAN BISECTOR_WITH_UMOCKDEV)
   message(STATUS "  ${opt} = ${${opt}}")
 endforeach()

@@ -1,6 +1,6 @@
 // `bisector query`: the k database clips nearest to a session segment by DTW over key-frames
 // (§4.2), or, with --frame, single-frame retrieval (§5.3).
-#include <bisector/recognizer/indexer.h>
+#include <bisector/recognizer/query.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -41,133 +41,53 @@ std::string json_str(const std::string& s) {
 }
 
 void run_query(const QueryArgs& a) {
-  if (a.session.empty() == a.frame.empty())
-    throw BisectorError("give exactly one of --session FILE or --frame FILE:N");
-  PipelineConfig cfg = default_pipeline_config();
+  recognizer::QueryOptions o;
+  o.db = a.db;
+  o.session = a.session;
+  o.frame = a.frame;
+  o.segment = a.segment;
+  o.k = a.k;
+  o.method = a.method;
+  o.config = default_pipeline_config();
   if (!a.config.empty()) {
     auto c = load_pipeline_config(a.config);
     if (!c.ok()) throw BisectorError(c.error());
-    cfg = *c;
+    o.config = *c;
   }
-  const auto method = recognizer::make_method(a.method, cfg);
-  if (!std::filesystem::exists(a.db)) throw BisectorError(Error{"no such database", a.db, {}, {}});
-  auto db = recognizer::Database::open(a.db);
-  if (!db.ok()) throw BisectorError(db.error());
-  auto recs = db->clip_records(method->name());
-  if (!recs.ok()) throw BisectorError(recs.error());
-  if (recs->empty())
-    throw BisectorError(
-        Error{"the database has no clips of method " + method->name(), a.db, {}, {}});
-  std::vector<recognizer::Sequence> seqs;
-  for (const auto& r : *recs) {
-    auto s = recognizer::sequence_of(*method, r);
-    if (!s.ok()) throw BisectorError(s.error());
-    seqs.push_back(std::move(s.value()));
-  }
-  recognizer::IndexOptions opts;
-  opts.config = cfg;
-  opts.threads = a.threads;
-  opts.rate = a.rate;
-  if (opts.rate < 0) {
-    auto stored = recognizer::indexed_rate(*db);
-    if (!stored.ok()) throw BisectorError(stored.error());
-    if (stored->has_value()) opts.rate = **stored;
-  }
-  recognizer::EngineCache engines(cfg);
-
-  struct Row {
-    size_t clip;
-    double distance;
-    int keyframe = -1;
-  };
-  std::vector<Row> rows;
-  std::string query_desc;
-  recognizer::SearchStats st;
-  if (!a.session.empty()) {
-    auto s = recognizer::load_session(a.session, cfg);
-    if (!s.ok()) throw BisectorError(s.error());
-    int seg = a.segment;
-    if (seg == -2) seg = s->read.session.annotations.empty() ? -1 : 0;
-    auto q = recognizer::query_sequence(*s, seg, *method, engines, opts);
-    if (!q.ok()) throw BisectorError(q.error());
-    const auto nn =
-        a.brute_force
-            ? recognizer::knn_brute_force(*method, *q, seqs, a.k, cfg.dtw.window_fraction, &st)
-            : recognizer::knn_pruned(*method, *q, seqs, a.k, cfg.dtw.window_fraction, &st);
-    for (const auto& n : nn) rows.push_back({n.index, n.distance});
-    query_desc = a.session +
-                 (seg >= 0 ? " segment " + std::to_string(seg) + " (" +
-                                 s->read.session.annotations[seg].label + ")"
-                           : " (whole session)") +
-                 ", " + std::to_string(q->frames) + " key-frames";
-  } else {
-    const auto colon = a.frame.rfind(':');
-    if (colon == std::string::npos) throw BisectorError("--frame wants FILE:N (N = frame index)");
-    const std::string file = a.frame.substr(0, colon);
-    long n = -1;
-    try {
-      n = std::stol(a.frame.substr(colon + 1));
-    } catch (const std::exception&) {
-    }
-    auto s = recognizer::load_session(file, cfg);
-    if (!s.ok()) throw BisectorError(s.error());
-    if (n < 0 || n >= static_cast<long>(s->frames.size()))
-      throw BisectorError(Error{"frame " + a.frame.substr(colon + 1) + " is not in 0.." +
-                                    std::to_string(static_cast<long>(s->frames.size()) - 1),
-                                file,
-                                {},
-                                {}});
-    const auto mf = recognizer::compute_method_frames(
-        {method.get()}, s->frames, {static_cast<int>(n)}, s->read.session.rig,
-        method->uses_ibs() ? &engines.get(s->read.session.rig) : nullptr, 1);
-    if (!mf[0][0].valid)
-      throw BisectorError(Error{"frame " + std::to_string(n) + " has no valid " + method->name() +
-                                    " feature" +
-                                    (mf[0][0].ibs ? ": " + mf[0][0].ibs->invalid_reason : ""),
-                                file,
-                                {},
-                                {}});
-    for (const auto& m : recognizer::frame_retrieval(*method, mf[0][0].flat.data(), seqs, a.k))
-      rows.push_back({m.index, m.distance, m.keyframe});
-    query_desc = file + " frame " + std::to_string(n);
-  }
+  o.threads = a.threads;
+  o.brute_force = a.brute_force;
+  o.rate = a.rate;
+  const recognizer::QueryResult q = recognizer::run_query(o);
   if (a.json) {
     std::printf(
         "{\"query\": %s, \"method\": %s, \"mode\": \"%s\", \"candidates\": %zu, "
         "\"dtw_evaluations\": %zu, \"results\": [",
-        json_str(query_desc).c_str(), json_str(method->name()).c_str(),
-        a.session.empty() ? "frame" : "motion", seqs.size(), st.dtw_started);
-    for (size_t i = 0; i < rows.size(); ++i) {
-      const auto& r = (*recs)[rows[i].clip];
+        json_str(q.query).c_str(), json_str(q.method).c_str(), q.mode.c_str(), q.candidates,
+        q.dtw_evaluations);
+    for (const auto& h : q.hits) {
       std::printf(
           "%s{\"rank\": %zu, \"clip\": %lld, \"class\": %s, \"object\": %s, "
           "\"distance\": %.9g, \"session\": %s, \"segment\": %d",
-          i ? ", " : "", i + 1, static_cast<long long>(r.id), json_str(r.label).c_str(),
-          json_str(r.object).c_str(), rows[i].distance, json_str(r.session_path).c_str(),
-          r.segment);
-      if (rows[i].keyframe >= 0) {
-        const auto& k = r.keyframes[0];
-        std::printf(
-            ", \"keyframe\": %d, \"keyframe_time\": %.4f", rows[i].keyframe,
-            rows[i].keyframe < static_cast<int>(k.times.size()) ? k.times[rows[i].keyframe] : 0.0);
-      }
+          h.rank > 1 ? ", " : "", h.rank, static_cast<long long>(h.clip), json_str(h.label).c_str(),
+          json_str(h.object).c_str(), h.distance, json_str(h.session).c_str(), h.segment);
+      if (h.keyframe >= 0)
+        std::printf(", \"keyframe\": %d, \"keyframe_time\": %.4f", h.keyframe, h.keyframe_time);
       std::printf("}");
     }
     std::printf("]}\n");
     return;
   }
-  std::printf("query: %s; method %s; %zu clips", query_desc.c_str(), method->name().c_str(),
-              seqs.size());
-  if (!a.session.empty()) std::printf(", %zu DTWs evaluated", st.dtw_started);
+  const bool frame_mode = q.mode == "frame";
+  std::printf("query: %s; method %s; %zu clips", q.query.c_str(), q.method.c_str(), q.candidates);
+  if (!frame_mode) std::printf(", %zu DTWs evaluated", q.dtw_evaluations);
   std::printf("\n%4s  %6s  %-12s  %-12s  %12s  %s\n", "rank", "clip", "class", "object", "distance",
-              a.session.empty() ? "key-frame  source" : "source");
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = (*recs)[rows[i].clip];
-    const std::string src = std::filesystem::path(r.session_path).filename().string() +
-                            (r.segment >= 0 ? "#" + std::to_string(r.segment) : "");
-    std::printf("%4zu  %6lld  %-12s  %-12s  %12.6g  ", i + 1, static_cast<long long>(r.id),
-                r.label.c_str(), r.object.c_str(), rows[i].distance);
-    if (rows[i].keyframe >= 0) std::printf("%9d  ", rows[i].keyframe);
+              frame_mode ? "key-frame  source" : "source");
+  for (const auto& h : q.hits) {
+    const std::string src = std::filesystem::path(h.session).filename().string() +
+                            (h.segment >= 0 ? "#" + std::to_string(h.segment) : "");
+    std::printf("%4zu  %6lld  %-12s  %-12s  %12.6g  ", h.rank, static_cast<long long>(h.clip),
+                h.label.c_str(), h.object.c_str(), h.distance);
+    if (h.keyframe >= 0) std::printf("%9d  ", h.keyframe);
     std::printf("%s\n", src.c_str());
   }
 }

@@ -2,6 +2,8 @@
 // the libraries.
 #include "commands.h"
 
+#include <bisector/data_dir.h>
+#include <bisector/version.h>
 #include <spdlog/spdlog.h>
 
 #include <cstdlib>
@@ -16,6 +18,16 @@ int main(int argc, char** argv) {
       "(pick up, put down, hold/manipulate, step over) against a database of labelled clips.",
       "bisector"};
   app.require_subcommand(1);
+  // --version: the version and the data directory this binary uses (and how it found it).
+  app.add_flag_callback(
+      "--version",
+      [] {
+        const bisector::DataDir d = bisector::find_data_dir();
+        std::cout << "bisector " << bisector::kVersion << "\ndata " << d.path << " (" << d.origin
+                  << ")\n";
+        throw CLI::Success();
+      },
+      "Print the version and the data directory (configuration, meshes) in use, then exit");
   app.set_help_all_flag("--help-all", "Print help for every subcommand");
   std::string log_level = "info";
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")

@@ -1,4 +1,5 @@
 # Shared compile options and the helper that makes one library per source folder.
+include(GNUInstallDirs)
 add_library(bisector_options INTERFACE)
 target_compile_options(bisector_options INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wno-unused-parameter>)
@@ -26,8 +27,12 @@ function(bisector_folder_library name)
   endif()
   add_library(bisector_${name} STATIC ${srcs})
   add_library(bisector::${name} ALIAS bisector_${name})
-  target_include_directories(bisector_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-                                              PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_include_directories(bisector_${name}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(bisector_${name} PUBLIC ${ARGN} PRIVATE bisector_options)
-  set_target_properties(bisector_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # Exported as bisector::NAME (cmake/BisectorInstall.cmake installs every folder library).
+  set_target_properties(bisector_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  set_property(GLOBAL APPEND PROPERTY BISECTOR_FOLDER_LIBRARIES bisector_${name})
 endfunction()

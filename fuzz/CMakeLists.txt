@@ -5,6 +5,7 @@
 # BVH retargeting...), which keeps the clang build (ASan, UBSan, coverage on every file) to a
 # few minutes in CI. A parser that comes to need another file fails to link here: add it.
 set(parser_srcs
+    config/src/data_dir.cpp
     config/src/rig.cpp
     config/src/sample.cpp
     drivers/src/source.cpp
@@ -25,7 +26,8 @@ foreach(dir config drivers replay)
   target_include_directories(bisector_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/${dir}/include
                                                    PRIVATE ${PROJECT_SOURCE_DIR}/${dir}/src)
 endforeach()
-target_compile_definitions(bisector_fuzz_parsers PUBLIC BISECTOR_CONFIG_DIR="${BISECTOR_CONFIG_DIR}")
+target_compile_definitions(bisector_fuzz_parsers PRIVATE BISECTOR_SOURCE_DATA_DIR="${BISECTOR_CONFIG_DIR}"
+                                                   BISECTOR_BUILD_DIR="${CMAKE_BINARY_DIR}")
 target_link_libraries(bisector_fuzz_parsers
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus spdlog::spdlog Boost::headers ZLIB::ZLIB
   PRIVATE bisector_options)

@@ -8,6 +8,7 @@ PKGS=(
   libtomlplusplus-dev libcli11-dev libspdlog-dev libsqlite3-dev sqlite3
   libassimp-dev libnanoflann-dev libcairo2-dev libbenchmark-dev
   umockdev libumockdev-dev can-utils clang libclang-rt-14-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib dpkg-dev file
 )
 missing=()
 for p in "${PKGS[@]}"; do

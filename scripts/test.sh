@@ -5,7 +5,9 @@
 #     prints its result);
 #  2. the fuzz targets, built with clang (build-fuzz/) and run 15 s each from their committed
 #     seeds; this one gates (BISECTOR_CI_FUZZ=0 skips it);
-#  3. the normal build (build/) runs every test; this one gates.
+#  3. the normal build (build/) runs every test (the Catch2 tests and, as the ctest
+#     python/pytest, the Python module's pytest suite), then the package test
+#     (tests/package/run.sh: Debian packages, installed binary, consumer program); this one gates.
 # Usage: scripts/test.sh [--quick]   (quick: normal build only)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -42,3 +44,5 @@ fi
 echo "== normal build (build/) =="
 bash "$root/scripts/build.sh" "$root/build" -DBISECTOR_BENCH=OFF
 ctest --test-dir "$root/build" -j "$jobs" --output-on-failure --timeout 600
+echo "== package test (tests/package/run.sh) =="
+bash "$root/tests/package/run.sh" "$root/build"

@@ -39,3 +39,9 @@ foreach(folder config drivers replay pipeline recognizer apps integration)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${folder}/extra.cmake)
   endif()
 endforeach()
+
+# The Python module's pytest suite (tests/python/run.sh: exit 5, no tests collected, passes).
+if(TARGET bisector_python)
+  add_test(NAME python/pytest COMMAND bash ${CMAKE_SOURCE_DIR}/tests/python/run.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(python/pytest PROPERTIES LABELS python TIMEOUT 600)
+endif()

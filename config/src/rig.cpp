@@ -251,11 +251,6 @@ Result<RigConfig> load_rig(const std::string& path) {
   return parse_rig(ss.str(), path, base.empty() ? "." : base);
 }
 
-std::string config_dir() {
-  if (const char* env = std::getenv("BISECTOR_CONFIG_DIR"); env && *env) return env;
-  return BISECTOR_CONFIG_DIR;
-}
-
 RigConfig default_rig() {
   auto r = load_rig(config_dir() + "/rig/default.toml");
   if (!r) throw BisectorError(r.error());

@@ -65,6 +65,8 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   if (!opts.json_path.empty()) pipeline.add_sink(&json.emplace(opts.json_path, opts.json_features));
   std::optional<DatabaseLogSink> dblog;
   if (!opts.db_path.empty() && opts.log_to_db) pipeline.add_sink(&dblog.emplace(opts.db_path, opts.source));
+  for (EventSink* sink : opts.sinks) pipeline.add_sink(sink);
+  if (opts.on_start) opts.on_start(pipeline);
 
   // Ctrl-C and SIGTERM end the stream; every stage then drains and the files close cleanly.
   std::optional<boost::asio::io_context> io;

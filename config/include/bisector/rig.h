@@ -86,7 +86,7 @@ inline Pose bone_pose_from(const Pose& sensor_pose, const Pose& sensor_in_bone) 
   return sensor_pose * sensor_in_bone.inverse();
 }
 
-/// The bundled configuration directory (config/ of the source tree, or $BISECTOR_CONFIG_DIR).
+/// The bundled data directory: find_data_dir().path (data_dir.h says where it looks).
 std::string config_dir();
 
 }  // namespace bisector

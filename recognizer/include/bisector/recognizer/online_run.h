@@ -7,6 +7,7 @@
 #include <bisector/recognizer/online_pipeline.h>
 #include <bisector/result.h>
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -28,6 +29,11 @@ struct OnlineRunOptions {
   bool log_to_db = true;         ///< write events into the database's interaction log
   bool handle_signals = true;    ///< Ctrl-C / SIGTERM stop the stream and drain
   bool keep_features = false;    ///< return every feature frame in the result
+  /// More sinks of the caller's (the Python module's event queue); they must outlive the run.
+  std::vector<EventSink*> sinks;
+  /// Called with the pipeline just before it runs (so that another thread may stop() it);
+  /// the pipeline is gone once run_online returns.
+  std::function<void(OnlinePipeline&)> on_start;
 };
 
 struct OnlineRunResult {
