@@ -1,23 +1,49 @@
 """bisector.live(): events from a replayed session, the interaction log, and the GIL released
 while the pipeline runs."""
+import json
+import pathlib
 import shutil
 import threading
 import time
 
+import pytest
+
 import bisector
 
 
-def test_live_replay_events(dataset, tmp_path):
+def loose_config(tmp_path):
+    """The bundled pipeline config with one loose threshold for every class: 5 clips are too
+    few for the thresholds the database would compute, and the test wants events."""
+    default = pathlib.Path(bisector.data_dir()[0]) / "pipeline" / "default.toml"
+    text = default.read_text()
+    assert "override_threshold = 0.0" in text
+    path = tmp_path / "loose.toml"
+    path.write_text(text.replace("override_threshold = 0.0", "override_threshold = 2.0"))
+    return path
+
+
+def test_live_replay_events_match_cli(cli, dataset, tmp_path):
     _, sessions, db = dataset
-    dbc = tmp_path / "copy.db"
-    shutil.copy(db, dbc)
-    events = list(bisector.live(f"replay:{sessions[0]}?factor=0", db=str(dbc)))
-    assert events, "a clip of the database replayed against it is recognised"
-    e = events[0]
-    assert e["type"] == "interaction" and e["end"] >= e["start"] and 0 <= e["score"] < 1
-    log = bisector.Database(str(dbc)).log()
-    assert len(log) == len(events)
-    assert {x["class"] for x in log} == {x["class"] for x in events}
+    cfg = loose_config(tmp_path)
+    for session in sessions[:2]:
+        spec = f"replay:{session}?factor=0"
+        lines = cli("live", "--source", spec, "--db", db, "--object", "*", "--config", cfg,
+                    "--json", "-", "--no-log").stdout.splitlines()
+        want = [json.loads(l) for l in lines if '"type":"interaction"' in l]
+        dbc = tmp_path / "copy.db"
+        shutil.copy(db, dbc)
+        got = list(bisector.live(spec, db=str(dbc), object="*", config=bisector.Config(str(cfg))))
+        assert want and len(got) == len(want), (got, want)
+        for g, w in zip(got, want):
+            assert g["type"] == "interaction"
+            assert (g["class"], g["object"], g["best_clip"]) == (w["label"], w["object"], w["best_clip"])
+            assert g["start"] == pytest.approx(w["start"], abs=1e-3)
+            assert g["end"] == pytest.approx(w["end"], abs=1e-3)
+            assert g["score"] == pytest.approx(w["score"], abs=1e-4)
+        # Logged into the database, as `bisector live` does.
+        log = bisector.Database(str(dbc)).log()
+        assert sorted(x["class"] for x in log) == sorted(x["class"] for x in got)
+        dbc.unlink()
 
 
 def test_live_features_and_counters(dataset):
