@@ -38,14 +38,19 @@ def main():
 
     fig, ax = plt.subplots(figsize=(10, 4.5), dpi=100)
     ax.stackplot(t, w.T, labels=names, alpha=0.9)
-    for seg in s.segments:
-        ax.axvspan(seg["start"] - t0, seg["end"] - t0, color="k", alpha=0.08)
-        ax.text(0.5 * (seg["start"] + seg["end"]) - t0, 1.02, seg["label"], ha="center", fontsize=9)
+    # The labelled segments: a bar above the plot each, and their bounds over it.
+    for i, seg in enumerate(s.segments):
+        a0, a1 = seg["start"] - t0, seg["end"] - t0
+        y = 1.02 + 0.05 * (i % 2)
+        ax.plot([a0, a1], [y, y], color="k", lw=3, clip_on=False, solid_capstyle="butt")
+        ax.text(0.5 * (a0 + a1), y + 0.012, seg["label"], ha="center", fontsize=8)
+        for x in (a0, a1):
+            ax.axvline(x, color="k", lw=0.8, ls="--", alpha=0.6, zorder=3)
     ax.set_xlim(t[0], t[-1])
     ax.set_ylim(0, 1)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"IBS weight, level {a.level}")
-    ax.set_title(f"{s.metadata['object']}: body regions touching the IBS (every {a.every}th frame)", pad=18)
+    ax.set_title(f"{s.metadata['object']}: body regions touching the IBS (every {a.every}th frame)", pad=30)
     ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8)
     fig.tight_layout()
     fig.savefig(a.output)
