@@ -37,8 +37,10 @@ if(pybind11_FOUND AND Python3_NumPy_FOUND AND NOT BISECTOR_SANITIZE)
   set(bisector_python_default ON)
 endif()
 option(BISECTOR_PYTHON "Build the Python module (pybind11, numpy)" ${bisector_python_default})
-set(BISECTOR_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
-    "Where the Python module is installed, relative to the prefix (Debian's layout)")
+# Debian's python3.11 looks in PREFIX/lib/python3.11/dist-packages for both /usr and /usr/local
+# (its unversioned lib/python3/dist-packages only under /usr); the module is for 3.11 only.
+set(BISECTOR_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+    CACHE STRING "Where the Python module is installed, relative to the prefix")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(BisectorDeps)

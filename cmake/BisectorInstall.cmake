@@ -6,7 +6,7 @@
 #   P/lib/libbisector_*.a, P/include/bisector/    the libraries and their public headers
 #   P/lib/cmake/bisector/                  find_package(bisector CONFIG): bisector::config, ...
 #   P/lib/pkgconfig/bisector.pc            pkg-config --cflags --libs --static bisector
-#   P/lib/python3/dist-packages/bisector*.so      the Python module (BISECTOR_PYTHON)
+#   P/lib/python3.11/dist-packages/bisector*.so   the Python module (BISECTOR_PYTHON)
 #
 # Two components, which the Debian package turns into two packages: "runtime" (bisector:
 # binary, data, Python module) and "dev" (bisector-dev: libraries, headers, CMake and

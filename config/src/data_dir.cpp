@@ -65,7 +65,8 @@ DataDir find_data_dir() {
   fs::path first;
   if (!self.empty()) {
     const fs::path dir = self.parent_path();
-    for (const fs::path& c : {dir / ".." / "share" / "bisector", dir / ".." / ".." / ".." / "share" / "bisector"}) {
+    for (const fs::path& c :
+         {dir / ".." / "share" / "bisector", dir / ".." / ".." / ".." / "share" / "bisector"}) {
       if (first.empty()) first = c.lexically_normal();
       if (has_data(c)) return {canonical_or_self(c).string(), "installed"};
     }
@@ -73,7 +74,8 @@ DataDir find_data_dir() {
   for (const char* name : {"BISECTOR_DATA_DIR", "BISECTOR_CONFIG_DIR"})
     if (const char* env = std::getenv(name); env && *env) return {env, name};
   const fs::path build = std::string(BISECTOR_BUILD_DIR);
-  if (!self.empty() && !build.empty() && inside(canonical_or_self(self), canonical_or_self(build)) &&
+  if (!self.empty() && !build.empty() &&
+      inside(canonical_or_self(self), canonical_or_self(build)) &&
       has_data(BISECTOR_SOURCE_DATA_DIR))
     return {BISECTOR_SOURCE_DATA_DIR, "build tree"};
   return {first.string(), "none"};

@@ -28,7 +28,9 @@ struct Config {
   std::string path;  ///< the TOML it came from; empty for the bundled default
   std::shared_ptr<recognizer::EngineCache> engines;
   explicit Config(PipelineConfig c, std::string p = {})
-      : cfg(std::move(c)), path(std::move(p)), engines(std::make_shared<recognizer::EngineCache>(cfg)) {}
+      : cfg(std::move(c)),
+        path(std::move(p)),
+        engines(std::make_shared<recognizer::EngineCache>(cfg)) {}
 };
 using ConfigPtr = std::shared_ptr<Config>;
 /// `c`, or the bundled default configuration (loaded once) when `c` is None.

@@ -35,7 +35,8 @@ py::dict event_dict(const recognizer::InteractionEvent& e) {
 py::dict counters_dict(const recognizer::LiveCounters& c) {
   py::dict d;
   d["samples"] = c.samples, d["frames"] = c.frames, d["invalid_frames"] = c.invalid_frames;
-  d["rejected_poses"] = c.rejected_poses, d["held_poses"] = c.held_poses, d["decimated"] = c.decimated;
+  d["rejected_poses"] = c.rejected_poses, d["held_poses"] = c.held_poses,
+  d["decimated"] = c.decimated;
   d["dropped"] = c.dropped, d["features"] = c.features, d["invalid_features"] = c.invalid_features;
   d["keyframes"] = c.keyframes, d["events"] = c.events, d["resyncs"] = c.resyncs;
   d["device_dropped_frames"] = c.device_dropped_frames, d["stream_seconds"] = c.stream_seconds;
@@ -160,8 +161,8 @@ class Live : public recognizer::EventSink {
 }  // namespace
 
 void init_live(py::module_& m) {
-  py::class_<Live, std::shared_ptr<Live>>(m, "Live",
-      "An iterator of the live pipeline's events (dicts); bisector.live() makes one.")
+  py::class_<Live, std::shared_ptr<Live>>(
+      m, "Live", "An iterator of the live pipeline's events (dicts); bisector.live() makes one.")
       .def("__iter__", [](py::object self) { return self; })
       .def("__next__", &Live::next)
       .def("close", &Live::shutdown, "Stop the stream (the pipeline drains) and wait for it")
@@ -171,28 +172,33 @@ void init_live(py::module_& m) {
                              "The run's counters (dict) once the stream has ended, else None")
       .def_property_readonly("running", &Live::running);
 
-  m.def("live", [](const std::string& source, const std::string& db, const ConfigPtr& cfg,
-                   const std::string& rig, const std::string& object, const std::string& record,
-                   bool log, bool features) {
-    recognizer::OnlineRunOptions o;
-    o.source = source;
-    o.db_path = db;
-    o.cfg = config_or_default(cfg)->cfg;
-    o.rig_path = rig;
-    o.object = object;
-    o.record_path = record;
-    o.console = false;
-    o.log_to_db = log;
-    o.handle_signals = false;  // Python's own (KeyboardInterrupt) stop the loop; close() drains
-    return std::make_shared<Live>(std::move(o), features);
-  }, py::arg("source"), py::arg("db") = "", py::arg("config") = nullptr, py::arg("rig") = "",
-     py::arg("object") = "", py::arg("record") = "", py::arg("log") = true, py::arg("features") = false,
-     "Runs the live pipeline on a source spec (as `bisector live --source`: 'replay:FILE?factor=0', "
-     "'polhemus-usb', 'can:can0', ...) and iterates over its events: dicts with type "
-     "'interaction' (class, object, start, end, emitted_at, distance, score, best_clip, ...) and, "
-     "with features=True, type 'feature' per feature frame. Without db only features run. The "
-     "pipeline runs on its own threads; waiting for the next event releases the GIL. Errors "
-     "(bad spec, missing database) are raised by the iteration as bisector.Error.");
+  m.def(
+      "live",
+      [](const std::string& source, const std::string& db, const ConfigPtr& cfg,
+         const std::string& rig, const std::string& object, const std::string& record, bool log,
+         bool features) {
+        recognizer::OnlineRunOptions o;
+        o.source = source;
+        o.db_path = db;
+        o.cfg = config_or_default(cfg)->cfg;
+        o.rig_path = rig;
+        o.object = object;
+        o.record_path = record;
+        o.console = false;
+        o.log_to_db = log;
+        o.handle_signals = false;  // Python's own (KeyboardInterrupt) stop the loop; close() drains
+        return std::make_shared<Live>(std::move(o), features);
+      },
+      py::arg("source"), py::arg("db") = "", py::arg("config") = nullptr, py::arg("rig") = "",
+      py::arg("object") = "", py::arg("record") = "", py::arg("log") = true,
+      py::arg("features") = false,
+      "Runs the live pipeline on a source spec (as `bisector live --source`: "
+      "'replay:FILE?factor=0', "
+      "'polhemus-usb', 'can:can0', ...) and iterates over its events: dicts with type "
+      "'interaction' (class, object, start, end, emitted_at, distance, score, best_clip, ...) and, "
+      "with features=True, type 'feature' per feature frame. Without db only features run. The "
+      "pipeline runs on its own threads; waiting for the next event releases the GIL. Errors "
+      "(bad spec, missing database) are raised by the iteration as bisector.Error.");
 }
 
 }  // namespace bisector::python

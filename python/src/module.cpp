@@ -63,8 +63,8 @@ PYBIND11_MODULE(bisector, m) {
       "(path, origin): the bundled data directory (configuration, object meshes) this module "
       "uses and how it was found ('installed', 'BISECTOR_DATA_DIR', 'build tree', ...).");
 
-  py::class_<Config, ConfigPtr>(m, "Config",
-                                "A pipeline configuration (config/pipeline/default.toml documents it).")
+  py::class_<Config, ConfigPtr>(
+      m, "Config", "A pipeline configuration (config/pipeline/default.toml documents it).")
       .def(py::init([](const std::string& path) {
              if (path.empty()) return std::make_shared<Config>(bisector::default_pipeline_config());
              return std::make_shared<Config>(unwrap(bisector::load_pipeline_config(path)), path);
@@ -72,8 +72,10 @@ PYBIND11_MODULE(bisector, m) {
            py::arg("path") = "",
            "Loads a pipeline configuration TOML; no path: the bundled default.")
       .def_property_readonly("path", [](const Config& c) { return c.path; })
-      .def_property_readonly("feature_rate", [](const Config& c) { return c.cfg.live.feature_rate; })
-      .def_property_readonly("window_fraction", [](const Config& c) { return c.cfg.dtw.window_fraction; });
+      .def_property_readonly("feature_rate",
+                             [](const Config& c) { return c.cfg.live.feature_rate; })
+      .def_property_readonly("window_fraction",
+                             [](const Config& c) { return c.cfg.dtw.window_fraction; });
 
   init_session(m);
   init_features(m);

@@ -19,7 +19,8 @@ QueryResult run_query(const QueryOptions& a) {
   auto recs = db->clip_records(method->name());
   if (!recs.ok()) throw BisectorError(recs.error());
   if (recs->empty())
-    throw BisectorError(Error{"the database has no clips of method " + method->name(), a.db, {}, {}});
+    throw BisectorError(
+        Error{"the database has no clips of method " + method->name(), a.db, {}, {}});
   std::vector<Sequence> seqs;
   for (const auto& r : *recs) {
     auto s = sequence_of(*method, r);
@@ -78,14 +79,19 @@ QueryResult run_query(const QueryOptions& a) {
     if (n < 0 || n >= static_cast<long>(s->frames.size()))
       throw BisectorError(Error{"frame " + a.frame.substr(colon + 1) + " is not in 0.." +
                                     std::to_string(static_cast<long>(s->frames.size()) - 1),
-                                file, {}, {}});
-    const auto mf = compute_method_frames(
-        {method.get()}, s->frames, {static_cast<int>(n)}, s->read.session.rig,
-        method->uses_ibs() ? &engines.get(s->read.session.rig) : nullptr, 1);
+                                file,
+                                {},
+                                {}});
+    const auto mf =
+        compute_method_frames({method.get()}, s->frames, {static_cast<int>(n)}, s->read.session.rig,
+                              method->uses_ibs() ? &engines.get(s->read.session.rig) : nullptr, 1);
     if (!mf[0][0].valid)
       throw BisectorError(Error{"frame " + std::to_string(n) + " has no valid " + method->name() +
-                                    " feature" + (mf[0][0].ibs ? ": " + mf[0][0].ibs->invalid_reason : ""),
-                                file, {}, {}});
+                                    " feature" +
+                                    (mf[0][0].ibs ? ": " + mf[0][0].ibs->invalid_reason : ""),
+                                file,
+                                {},
+                                {}});
     for (const auto& m : frame_retrieval(*method, mf[0][0].flat.data(), seqs, a.k))
       rows.push_back({m.index, m.distance, m.keyframe});
     out.query = file + " frame " + std::to_string(n);

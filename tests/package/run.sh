@@ -57,8 +57,9 @@ bisector demo --fast --dir "$W/empty/demo" >"$W/demo.log" 2>&1 || { tail -30 "$W
 echo "package test: bisector demo --fast took $(( $(date +%s) - t0 )) s; its last lines:"
 tail -4 "$W/demo.log"
 grep -qi "precision" "$W/demo.log" || fail "demo printed no precision/recall"
-if [ -d "$R/usr/lib/python3/dist-packages" ] && compgen -G "$R/usr/lib/python3/dist-packages/bisector*.so" >/dev/null; then
-  PYTHONPATH="$R/usr/lib/python3/dist-packages" /usr/bin/python3 -c "
+pymod=$(find "$R/usr/lib" -path '*-packages/bisector*.so' | head -1)
+if [ -n "$pymod" ]; then
+  PYTHONPATH="$(dirname "$pymod")" /usr/bin/python3 -c "
 import bisector, sys
 path, origin = bisector.data_dir()
 print('python: bisector', bisector.__version__, 'data', path, '(' + origin + ')')
@@ -67,14 +68,15 @@ s = bisector.open_session(sys.argv[1])
 f = bisector.feature(s.frames()[len(s.frames()) // 2])
 assert f.valid, f
 print('python: one feature of', s.path, 'valid, pfh sum', float(f.pfh.sum()))
-" "$(ls "$W"/empty/demo/*/*.bsn "$W"/empty/demo/*.bsn 2>/dev/null | head -1)" || fail "the installed Python module"
+" "$(find "$W/empty/demo" -name '*.bsn' | sort | head -1)" || fail "the installed Python module"
 fi
 # A C++ program against the installed CMake package...
 cmake -S "$W/consumer" -B "$W/consumer-build" -DCMAKE_PREFIX_PATH="$R/usr" -DCMAKE_BUILD_TYPE=Release >"$W/consumer.log" 2>&1 \
   && cmake --build "$W/consumer-build" >>"$W/consumer.log" 2>&1 || { cat "$W/consumer.log"; fail "consumer build (find_package)"; }
 grep "bisector .* from" "$W/consumer.log" || true
 bisector synth --out "$W/one" --clips 1 --rate 30 >/dev/null
-session=$(ls "$W"/one/*.bsn "$W"/one/*/*.bsn 2>/dev/null | head -1)
+session=$(find "$W/one" -name '*.bsn' | sort | head -1)
+[ -n "$session" ] || fail "bisector synth wrote no session"
 BISECTOR_DATA_DIR="$R/usr/share/bisector" "$W/consumer-build/one_feature" "$session" || fail "one_feature (CMake)"
 # ... and the same program through pkg-config.
 export PKG_CONFIG_PATH="$R/usr/lib/pkgconfig"

@@ -9,8 +9,9 @@ namespace bisector {
 
 /// The data directory and how it was found.
 struct DataDir {
-  std::string path;    ///< holds pipeline/default.toml, rig/default.toml, objects/, bvh/
-  std::string origin;  ///< "installed", "BISECTOR_DATA_DIR", "BISECTOR_CONFIG_DIR", "build tree", "none"
+  std::string path;  ///< holds pipeline/default.toml, rig/default.toml, objects/, bvh/
+  std::string
+      origin;  ///< "installed", "BISECTOR_DATA_DIR", "BISECTOR_CONFIG_DIR", "build tree", "none"
 };
 
 /// Looks, in this order, for:

@@ -25,11 +25,11 @@ int main(int argc, char** argv) {
     if (n >= frames.size()) throw BisectorError("no frame " + std::to_string(n));
     const pipeline::FeatureEngine engine(rs->session.rig, cfg);
     const pipeline::FrameFeature f = engine.compute(frames[n]);
-    std::printf("bisector %s, data %s (%s)\n", std::string(kVersion).c_str(), find_data_dir().path.c_str(),
-                find_data_dir().origin.c_str());
+    std::printf("bisector %s, data %s (%s)\n", std::string(kVersion).c_str(),
+                find_data_dir().path.c_str(), find_data_dir().origin.c_str());
     std::printf("frame %zu: %s, %d ridges, area %.4f m^2, V1 = [%.4f %.4f]\n", n,
-                f.valid ? "valid" : ("invalid: " + f.invalid_reason).c_str(), f.ibs.ridges, f.ibs.area,
-                f.valid ? f.V[0][0] : 0.0f, f.valid ? f.V[0][1] : 0.0f);
+                f.valid ? "valid" : ("invalid: " + f.invalid_reason).c_str(), f.ibs.ridges,
+                f.ibs.area, f.valid ? f.V[0][0] : 0.0f, f.valid ? f.V[0][1] : 0.0f);
     return f.valid ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "one_feature: error: %s\n", e.what());

@@ -17,8 +17,8 @@ struct QueryOptions {
   std::string db = "interactions.db";
   std::string session;  ///< query by motion: a session file; exactly one of session / frame
   std::string frame;    ///< query by one frame: "FILE:N" (assembled frame N)
-  int segment = -2;     ///< -2: the first labelled segment if any, else the whole session; -1: whole
-  int k = 10;           ///< clips to return (0 = all, for frame queries)
+  int segment = -2;  ///< -2: the first labelled segment if any, else the whole session; -1: whole
+  int k = 10;        ///< clips to return (0 = all, for frame queries)
   std::string method = std::string(kDefaultMethod);
   PipelineConfig config;  ///< must match the one the database was indexed with
   int threads = 0;        ///< for the query's features (0 = all cores)
@@ -37,9 +37,9 @@ struct QueryHit {
 };
 
 struct QueryResult {
-  std::string query;   ///< "FILE segment 0 (pick_up), 7 key-frames" / "FILE frame 12"
+  std::string query;  ///< "FILE segment 0 (pick_up), 7 key-frames" / "FILE frame 12"
   std::string method;
-  std::string mode;    ///< "motion" or "frame"
+  std::string mode;  ///< "motion" or "frame"
   size_t candidates = 0;
   size_t dtw_evaluations = 0;
   std::vector<QueryHit> hits;
