@@ -30,8 +30,10 @@ say "bisector Depends: $depends"
 for lib in libc6 libstdc++6 libqhull-r8.0 libassimp5 libsqlite3-0 libcairo2; do
   grep -q "$lib" <<<"$depends" || fail "Depends lacks $lib (CPACK_DEBIAN_PACKAGE_SHLIBDEPS)"
 done
-dpkg-deb -c "$deb" | grep -q "./usr/share/bisector/udev/70-polhemus.rules" || fail "no udev rule in the package"
-dpkg-deb -c "$deb" | grep -q "/lib/udev/rules.d" && fail "the package must not enable the udev rule"
+contents=$(dpkg-deb -c "$deb")  # (not piped into grep -q: pipefail and SIGPIPE)
+grep -q "./usr/share/bisector/udev/70-polhemus.rules" <<<"$contents" || fail "no udev rule in the package"
+grep -q "/lib/udev/rules.d" <<<"$contents" && fail "the package must not enable the udev rule"
+grep -q "./usr/bin/bisector$" <<<"$contents" || fail "no bisector binary in the package"
 
 prefix="$work/root"
 mkdir -p "$prefix"

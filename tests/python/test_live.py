@@ -3,6 +3,7 @@ while the pipeline runs."""
 import json
 import pathlib
 import shutil
+import sys
 import threading
 import time
 
@@ -56,9 +57,15 @@ def test_live_features_and_counters(dataset):
     assert not it.running
 
 
-def test_gil_released_while_live_iterates(dataset):
-    """A Python thread keeps counting while the main thread waits in the live iterator."""
-    _, sessions, _ = dataset
+def test_gil_released_while_live_iterates(dataset, tmp_path):
+    """A Python thread keeps counting while the main thread waits in the live iterator.
+
+    One long wait: the clip replayed in real time gives its first (and only) interaction
+    after about 5 s. Were the GIL held during it, the counter could only run in the
+    interpreter's 5 ms switch slices around the call; released, it runs at its free speed
+    (measured first, during a sleep) for the whole wait, minus what the pipeline's threads take
+    of the cores."""
+    _, sessions, db = dataset
     count = 0
     stop = False
 
@@ -67,27 +74,25 @@ def test_gil_released_while_live_iterates(dataset):
         while not stop:
             count += 1
 
-    # Real time (factor 1): the stream takes seconds, the iterator waits for its items.
-    it = bisector.live(f"replay:{sessions[0]}?factor=1", features=True)
-    t = threading.Thread(target=spin)
-    t.start()
-    waited = 0.0
-    progress = 0
+    t = threading.Thread(target=spin, daemon=True)
+    it = bisector.live(f"replay:{sessions[0]}?factor=1", db=str(db), object="*", log=False,
+                       config=bisector.Config(str(loose_config(tmp_path))))
     try:
-        for _ in range(15):
-            before = count
-            t0 = time.monotonic()
-            next(it)
-            waited += time.monotonic() - t0
-            progress += count - before
+        t.start()
+        b = count
+        time.sleep(0.2)  # sleeping releases the GIL: the counter's free speed
+        free_rate = (count - b) / 0.2
+        b, t0 = count, time.monotonic()
+        ev = next(it)
+        waited = time.monotonic() - t0
+        progress = count - b
     finally:
         stop = True
         t.join()
         it.close()
-    assert waited > 0.2, waited
-    # With the GIL held in next(), the counter could only move at the interpreter's switch
-    # interval (5 ms) between our own bytecodes; released, it runs the whole wait.
-    assert progress > 10000 * waited, (progress, waited)
+    assert ev["type"] == "interaction"
+    assert waited > 1.0, waited
+    assert progress > 0.2 * free_rate * waited, (progress, free_rate, waited)
 
 
 def test_live_close_early(dataset):

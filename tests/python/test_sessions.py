@@ -1,6 +1,5 @@
 """Sessions: the samples against `bisector export csv`, metadata against `bisector info
 --json`, frames, and writing segments (read back by `bisector annotate --list`)."""
-import io
 import json
 
 import numpy as np
