@@ -25,8 +25,8 @@ option(BISECTOR_TESTS "Build the Catch2 tests" ON)
 option(BISECTOR_BENCH "Build the benchmarks" ON)
 option(BISECTOR_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 # The Python module (python/, pybind11): on by default where pybind11 and numpy are found,
-# except in sanitizer builds (the interpreter is not instrumented).
-# Debian's interpreter (its python3-numpy, python3-pytest) rather than one found first on PATH.
+# except in sanitizer builds (the interpreter is not instrumented). It is built for Debian's
+# interpreter (its python3-numpy, python3-pytest), not for one found first on PATH.
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for")
 endif()
@@ -39,8 +39,10 @@ endif()
 option(BISECTOR_PYTHON "Build the Python module (pybind11, numpy)" ${bisector_python_default})
 # Debian's python3.11 looks in PREFIX/lib/python3.11/dist-packages for both /usr and /usr/local
 # (its unversioned lib/python3/dist-packages only under /usr); the module is for 3.11 only.
-set(BISECTOR_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
-    CACHE STRING "Where the Python module is installed, relative to the prefix")
+if(Python3_FOUND)
+  set(BISECTOR_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+      CACHE STRING "Where the Python module is installed, relative to the prefix")
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(BisectorDeps)
