@@ -9,7 +9,8 @@
 #
 # Hiding: as root with unshare(1), the rest runs in a mount namespace with empty tmpfs over the
 # source and build trees (nothing outside changes). Otherwise the build tree is moved aside
-# for the duration (and moved back on exit). BISECTOR_PACKAGE_DPKG=1 also installs the .debs
+# for the duration (and moved back on exit; BISECTOR_PACKAGE_HIDE=move forces this).
+# BISECTOR_PACKAGE_DPKG=1 also installs the .debs
 # with dpkg -i (CI machines: it checks the computed Depends against the system) and removes them.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -46,7 +47,7 @@ cat >"$work/installed.sh" <<'INNER'
 set -euo pipefail
 R=$1; W=$2
 fail() { echo "package test: FAILED: $*" >&2; exit 1; }
-for d in "${HIDDEN[@]}"; do [ -e "$d/CMakeLists.txt" ] && fail "$d is still visible"; done
+for d in "${HIDDEN[@]}"; do [ -n "$(ls -A "$d" 2>/dev/null)" ] && fail "$d is still visible"; done
 mkdir "$W/empty" && cd "$W/empty"
 export PATH="$R/usr/bin:$PATH"
 unset BISECTOR_DATA_DIR BISECTOR_CONFIG_DIR
@@ -90,7 +91,7 @@ INNER
 
 hidden=("$root")
 case "$build" in "$root"/*) ;; *) hidden+=("$build") ;; esac
-if [ "$(id -u)" = 0 ] && command -v unshare >/dev/null && unshare -m true 2>/dev/null; then
+if [ "${BISECTOR_PACKAGE_HIDE:-}" != move ] && [ "$(id -u)" = 0 ] && command -v unshare >/dev/null && unshare -m true 2>/dev/null; then
   say "hiding ${hidden[*]} (mount namespace)"
   unshare -m bash -c '
     set -e
