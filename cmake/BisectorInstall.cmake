@@ -84,7 +84,9 @@ set(CPACK_DEBIAN_DEV_PACKAGE_NAME bisector-dev)
 set(CPACK_DEBIAN_DEV_PACKAGE_SECTION libdevel)
 # The Python module links no libpython (extension modules never do): its needs by hand.
 if(BISECTOR_PYTHON)
-  set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS "python3 (>= 3.11), python3 (<< 3.12), python3-numpy")
+  math(EXPR py_next "${Python3_VERSION_MINOR} + 1")
+  set(CPACK_DEBIAN_RUNTIME_PACKAGE_DEPENDS
+      "python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}), python3 (<< ${Python3_VERSION_MAJOR}.${py_next}), python3-numpy")
 endif()
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SUGGESTS "python3-matplotlib")
 # The static libraries need their dependencies' development packages to link against.
