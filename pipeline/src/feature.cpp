@@ -54,8 +54,15 @@ struct FeatureEngine::Impl {
   std::shared_ptr<const ObjectModel> object;
   bool sum_normalisation = true;
 
+  Eigen::Vector3d object_centre = Eigen::Vector3d::Zero();  // of the object's samples, object frame
+
   Impl(const RigConfig& r, const PipelineConfig& c, std::shared_ptr<const ObjectModel> o)
       : rig(r), cfg(c), body(r, c.sampling, c.ibs.jitter), object(std::move(o)) {
+    if (object && !object->samples().empty()) {
+      Eigen::AlignedBox3d box;
+      for (const auto& p : object->samples()) box.extend(p);
+      object_centre = box.center();
+    }
     if (c.feature.normalisation == "sum")
       sum_normalisation = true;
     else if (c.feature.normalisation == "none")
@@ -95,6 +102,10 @@ FeatureEngine& FeatureEngine::operator=(FeatureEngine&&) noexcept = default;
 const PipelineConfig& FeatureEngine::config() const { return impl_->cfg; }
 const BodyModel& FeatureEngine::body() const { return impl_->body; }
 const ObjectModel* FeatureEngine::object() const { return impl_->object.get(); }
+
+double body_size(const RigConfig& rig) {
+  return rig.bone(Bone::torso).length + rig.bone(Bone::left_thigh).length + rig.bone(Bone::left_shin).length;
+}
 
 FrameFeature FeatureEngine::compute(const RigFrame& frame) const { return compute(frame, nullptr); }
 
@@ -420,6 +431,12 @@ void FeatureEngine::Impl::run(const RigFrame& frame, FrameIbs& out, FeatureTimin
   const OrientedPoints pts = sample_ibs(g, out.weights, fc.pfh_samples, cfg.sampling.seed, &keys);
   f.pfh = pfh_histogram(pts);
   tm.pfh = since(t);
+  {
+    const Eigen::Vector3d c = frame.bone(Bone::torso).inverse().apply(frame.object.apply(object_centre));
+    const double size = body_size(rig);
+    for (int i = 0; i < 3; ++i) f.object_in_body[i] = static_cast<float>(c[i] / size);
+    f.object_in_body_valid = c.allFinite() && size > 0;
+  }
   f.valid = true;
   tm.total = std::chrono::duration<double>(Clock::now() - start).count();
 }

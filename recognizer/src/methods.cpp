@@ -16,11 +16,14 @@ namespace {
 constexpr uint8_t kIbsBlob = 'F';
 constexpr uint8_t kVectorBlob = 'B';
 constexpr uint8_t kBlobVersion = 1;
+// IBS feature blobs: version 2 appends object_in_body (a flag and 3 floats); version 1 blobs
+// (databases indexed before it) still decode, without it.
+constexpr uint8_t kIbsBlobVersion = 2;
 }  // namespace
 
 const std::vector<std::string>& method_names() {
-  static const std::vector<std::string> names = {"multi_pfh", "multi",    "pfh",       "pos",
-                                                 "rela_coor", "rela_dis", "rela_trans"};
+  static const std::vector<std::string> names = {"multi_pfh", "multi",     "pfh",      "multi_pfh_rel",
+                                                 "pos",       "rela_coor", "rela_dis", "rela_trans"};
   return names;
 }
 
@@ -101,7 +104,7 @@ std::vector<uint8_t> encode_frame_feature(const pipeline::FrameFeature& f) {
   std::vector<uint8_t> out;
   out.reserve(64 + 4 * (88 + pipeline::kPfhBins));
   put(out, kIbsBlob);
-  put(out, kBlobVersion);
+  put(out, kIbsBlobVersion);
   put(out, static_cast<uint8_t>(f.valid));
   put(out, f.time);
   put(out, f.frame_no);
@@ -115,6 +118,8 @@ std::vector<uint8_t> encode_frame_feature(const pipeline::FrameFeature& f) {
     put(out, static_cast<int32_t>(v));
   put(out, s.area);
   put(out, s.weight);
+  put(out, static_cast<uint8_t>(f.object_in_body_valid));
+  for (float v : f.object_in_body) put(out, v);
   return out;
 }
 
@@ -123,7 +128,7 @@ Result<pipeline::FrameFeature> decode_frame_feature(const uint8_t* data, size_t 
   pipeline::FrameFeature f;
   uint8_t kind = 0, version = 0, valid = 0;
   if (!r.get(kind) || kind != kIbsBlob) return blob_error("not an IBS feature blob", 0);
-  if (!r.get(version) || version != kBlobVersion)
+  if (!r.get(version) || version < 1 || version > kIbsBlobVersion)
     return blob_error("unknown IBS feature blob version", 1);
   if (!r.get(valid) || !r.get(f.time) || !r.get(f.frame_no))
     return blob_error("truncated IBS feature blob", r.pos);
@@ -147,6 +152,12 @@ Result<pipeline::FrameFeature> decode_frame_feature(const uint8_t* data, size_t 
   f.ibs.body_sites = v[0], f.ibs.culled_sites = v[1], f.ibs.object_sites = v[2];
   f.ibs.shell_sites = v[3], f.ibs.ridges = v[4];
   if (!r.get(f.ibs.area) || !r.get(f.ibs.weight)) return blob_error("truncated IBS summary", r.pos);
+  if (version >= 2) {
+    uint8_t has = 0;
+    if (!r.get(has) || !r.get_floats(f.object_in_body.data(), 3))
+      return blob_error("truncated object position in IBS feature blob", r.pos);
+    f.object_in_body_valid = has != 0;
+  }
   if (r.pos != size) return blob_error("trailing bytes after the IBS feature", r.pos);
   if (!f.valid) f.invalid_reason = "stored as invalid";
   return f;

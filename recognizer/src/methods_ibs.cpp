@@ -11,7 +11,13 @@
 namespace bisector::recognizer::detail {
 namespace {
 
-enum class Parts { multi, pfh, both };
+enum class Parts { multi, pfh, both, both_rel };
+
+// multi_pfh_rel: the weight of the object's body-relative position (L1, in body sizes) beside
+// eq. 5. Chosen from the scales, not from the real-motion results: moving the object by a
+// quarter of the body's size (about 0.2 m) costs 0.005, a quarter of the median eq.-5 distance
+// between frames of the synthetic dataset (0.020, bench_feature).
+constexpr double kRelWeight = 0.02;
 
 class IbsMethod final : public FeatureMethod {
  public:
@@ -20,7 +26,7 @@ class IbsMethod final : public FeatureMethod {
     levels_ = std::clamp(cfg.feature.levels, 1, pipeline::kLevelCount);
     if (parts_ != Parts::pfh)
       for (int r = 0; r < levels_; ++r) multi_dim_ += pipeline::kLevelSizes[r];
-    dim_ = multi_dim_ + (parts_ != Parts::multi ? pipeline::kPfhBins : 0);
+    dim_ = multi_dim_ + (parts_ != Parts::multi ? pipeline::kPfhBins : 0) + (parts_ == Parts::both_rel ? 3 : 0);
     derive_weights();
   }
 
@@ -35,6 +41,7 @@ class IbsMethod final : public FeatureMethod {
       << " body_samples_per_m2=" << cfg_.sampling.body_samples_per_m2
       << " object_samples=" << cfg_.sampling.object_samples << " seed=" << cfg_.sampling.seed
       << " keyframes=" << (parts_ == Parts::pfh ? "d_pfh" : "d_multi")
+      << (parts_ == Parts::both_rel ? " rel_weight=" + std::to_string(kRelWeight) : std::string())
       << (keyframe_mode() == ThresholdMode::absolute ? ">" : ">rel:") << keyframe_threshold();
     return s.str();
   }
@@ -45,7 +52,7 @@ class IbsMethod final : public FeatureMethod {
                       const pipeline::FrameFeature* ibs) const override {
     MethodFrame out;
     if (!ibs) return out;
-    out.valid = ibs->valid;
+    out.valid = ibs->valid && (parts_ != Parts::both_rel || ibs->object_in_body_valid);
     out.ibs = *ibs;
     if (out.valid) out.flat = flatten(*ibs);
     return out;
@@ -84,6 +91,10 @@ class IbsMethod final : public FeatureMethod {
         k += n;
       }
     if (parts_ != Parts::multi) std::copy(f.pfh.begin(), f.pfh.end(), v.begin() + k);
+    if (parts_ == Parts::both_rel) {
+      k += pipeline::kPfhBins;
+      std::copy(f.object_in_body.begin(), f.object_in_body.end(), v.begin() + k);
+    }
     return v;
   }
 
@@ -108,7 +119,7 @@ class IbsMethod final : public FeatureMethod {
           pipeline::FrameFeature e = zero;
           e.V[r][i] = 1.0f;
           const double dm = pipeline::d_multi(zero, e, cfg_.feature);
-          dist_w_[k] = parts_ == Parts::both ? pipeline::frame_distance(zero, e, cfg_.feature) : dm;
+          dist_w_[k] = parts_ == Parts::both || parts_ == Parts::both_rel ? pipeline::frame_distance(zero, e, cfg_.feature) : dm;
           kf_w_[k] = dm;
         }
     if (parts_ != Parts::multi)
@@ -116,9 +127,11 @@ class IbsMethod final : public FeatureMethod {
         pipeline::FrameFeature e = zero;
         e.pfh[i] = 1.0f;
         const double dp = pipeline::d_pfh(zero, e);
-        dist_w_[k] = parts_ == Parts::both ? pipeline::frame_distance(zero, e, cfg_.feature) : dp;
+        dist_w_[k] = parts_ == Parts::both || parts_ == Parts::both_rel ? pipeline::frame_distance(zero, e, cfg_.feature) : dp;
         kf_w_[k] = parts_ == Parts::pfh ? dp : 0.0;  // ours: key-frames on d_multi only (§4.1)
       }
+    if (parts_ == Parts::both_rel)
+      for (int i = 0; i < 3; ++i, ++k) dist_w_[k] = kRelWeight;  // key-frames: d_multi only
   }
 
   std::string name_;
@@ -136,6 +149,7 @@ std::unique_ptr<FeatureMethod> make_ibs_method(std::string_view name, const Pipe
   if (name == "multi_pfh") return std::make_unique<IbsMethod>("multi_pfh", Parts::both, cfg);
   if (name == "multi") return std::make_unique<IbsMethod>("multi", Parts::multi, cfg);
   if (name == "pfh") return std::make_unique<IbsMethod>("pfh", Parts::pfh, cfg);
+  if (name == "multi_pfh_rel") return std::make_unique<IbsMethod>("multi_pfh_rel", Parts::both_rel, cfg);
   return nullptr;
 }
 

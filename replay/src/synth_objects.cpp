@@ -58,7 +58,8 @@ void transform_all(ObjectModel& m, const Pose& t) {
 }
 
 ObjectModel make_large_bin() {
-  ObjectModel m{"large_bin"};
+  ObjectModel m;
+  m.name = "large_bin";
   m.parts = {annulus(at(0, 0, 0.28), 0.23, 0.22, 0.27), cylinder(at(0, 0, 0.005), 0.23, 0.005),
              torus(at(0, 0, 0.55), 0.225, 0.012)};
   m.half_extent = {0.237, 0.237, 0.562};
@@ -71,7 +72,8 @@ ObjectModel make_large_bin() {
 }
 
 ObjectModel make_small_bin() {
-  ObjectModel m{"small_bin"};
+  ObjectModel m;
+  m.name = "small_bin";
   m.parts = {box(at(0, 0, 0.004), 0.16, 0.13, 0.004), box(at(0.156, 0, 0.146), 0.004, 0.13, 0.138),
              box(at(-0.156, 0, 0.146), 0.004, 0.13, 0.138),
              box(at(0, 0.126, 0.146), 0.152, 0.004, 0.138),
@@ -86,7 +88,8 @@ ObjectModel make_small_bin() {
 }
 
 ObjectModel make_box() {
-  ObjectModel m{"box"};
+  ObjectModel m;
+  m.name = "box";
   m.parts = {box(at(0, 0, 0.14), 0.15, 0.20, 0.14)};
   m.half_extent = {0.15, 0.20, 0.28};
   m.symmetry = 2;
@@ -100,7 +103,8 @@ ObjectModel make_box() {
 }
 
 ObjectModel make_chair() {
-  ObjectModel m{"chair"};
+  ObjectModel m;
+  m.name = "chair";
   m.parts = {box(at(0, 0, 0.445), 0.22, 0.22, 0.015)};
   for (double sx : {-1.0, 1.0})
     for (double sy : {-1.0, 1.0}) m.parts.push_back(box(at(sx * 0.195, sy * 0.195, 0.215), 0.0175, 0.0175, 0.215));
@@ -118,7 +122,8 @@ ObjectModel make_chair() {
 }
 
 ObjectModel make_table() {
-  ObjectModel m{"table"};
+  ObjectModel m;
+  m.name = "table";
   m.parts = {box(at(0, 0, 0.715), 0.30, 0.50, 0.015)};
   for (double sx : {-1.0, 1.0})
     for (double sy : {-1.0, 1.0}) m.parts.push_back(box(at(sx * 0.26, sy * 0.46, 0.35), 0.02, 0.02, 0.35));
@@ -134,7 +139,8 @@ ObjectModel make_table() {
 }
 
 ObjectModel make_broom() {
-  ObjectModel m{"broom"};
+  ObjectModel m;
+  m.name = "broom";
   // Lying on the floor: stick along X, head (with bristles) at +X.
   m.parts = {cylinder(at(-0.04, 0, 0.035, rot_y(90)), 0.012, 0.62),
              box(at(0.61, 0, 0.045), 0.03, 0.15, 0.025), box(at(0.61, 0, 0.01), 0.028, 0.14, 0.01)};
@@ -148,7 +154,8 @@ ObjectModel make_broom() {
 }
 
 ObjectModel make_tube() {
-  ObjectModel m{"tube"};
+  ObjectModel m;
+  m.name = "tube";
   // A cardboard tube lying along Y (across the approach direction).
   m.parts = {annulus(at(0, 0, 0.05, rot_x(90)), 0.05, 0.044, 0.5)};
   m.half_extent = {0.05, 0.5, 0.10};
@@ -161,7 +168,8 @@ ObjectModel make_tube() {
 }
 
 ObjectModel make_hula_hoop() {
-  ObjectModel m{"hula_hoop"};
+  ObjectModel m;
+  m.name = "hula_hoop";
   m.parts = {torus(at(0, 0, 0.014), 0.45, 0.014)};
   m.half_extent = {0.464, 0.464, 0.028};
   m.symmetry = 0;
@@ -176,7 +184,8 @@ ObjectModel make_hula_hoop() {
 }
 
 ObjectModel make_pistol() {
-  ObjectModel m{"pistol"};
+  ObjectModel m;
+  m.name = "pistol";
   // Designed upright (barrel +X, grip down), then laid on its side.
   m.parts = {box(at(0.02, 0, 0.0175), 0.09, 0.015, 0.0175),
              box(at(-0.045, 0, -0.05, rot_y(-15)), 0.016, 0.0125, 0.05)};
@@ -194,7 +203,8 @@ ObjectModel make_pistol() {
 }
 
 ObjectModel make_rifle() {
-  ObjectModel m{"rifle"};
+  ObjectModel m;
+  m.name = "rifle";
   m.parts = {box(at(-0.23, 0, -0.02), 0.15, 0.022, 0.055), box(at(0.07, 0, 0.0), 0.15, 0.022, 0.035),
              cylinder(at(0.40, 0, 0.01, rot_y(90)), 0.012, 0.18),
              box(at(-0.07, 0, -0.075), 0.015, 0.015, 0.045)};
@@ -212,7 +222,8 @@ ObjectModel make_rifle() {
 }
 
 ObjectModel make_ball() {
-  ObjectModel m{"ball"};
+  ObjectModel m;
+  m.name = "ball";
   m.parts = {sphere(at(0, 0, 0.11), 0.11)};
   m.half_extent = {0.11, 0.11, 0.22};
   m.symmetry = 0;
@@ -225,7 +236,8 @@ ObjectModel make_ball() {
 }
 
 ObjectModel make_book() {
-  ObjectModel m{"book"};
+  ObjectModel m;
+  m.name = "book";
   m.parts = {box(at(0, 0, 0.015), 0.085, 0.12, 0.015)};
   m.half_extent = {0.085, 0.12, 0.03};
   m.symmetry = 2;
@@ -237,7 +249,8 @@ ObjectModel make_book() {
 }
 
 ObjectModel make_cup() {
-  ObjectModel m{"cup"};
+  ObjectModel m;
+  m.name = "cup";
   m.parts = {annulus(at(0, 0, 0.05), 0.04, 0.036, 0.05), cylinder(at(0, 0, 0.003), 0.04, 0.003),
              torus(at(0.058, 0, 0.05, rot_x(90)), 0.022, 0.006)};
   m.half_extent = {0.086, 0.04, 0.10};
@@ -251,7 +264,8 @@ ObjectModel make_cup() {
 }
 
 ObjectModel make_hat() {
-  ObjectModel m{"hat"};
+  ObjectModel m;
+  m.name = "hat";
   m.parts = {annulus(at(0, 0, 0.003), 0.17, 0.105, 0.003), annulus(at(0, 0, 0.063), 0.11, 0.105, 0.06),
              cylinder(at(0, 0, 0.1245), 0.11, 0.0025)};
   m.half_extent = {0.17, 0.17, 0.127};

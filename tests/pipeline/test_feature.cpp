@@ -377,3 +377,28 @@ TEST_CASE("invalid frames give a reason, never a crash", "[feature]") {
     CHECK((r.valid || !r.invalid_reason.empty()));
   }
 }
+
+TEST_CASE("the feature says where the object is relative to the body, in body sizes") {
+  const RigConfig rig = test::test_rig();
+  PipelineConfig cfg;
+  FeatureEngine engine(rig, cfg, test::box_object({0.2, 0.15, 0.15}, 1000));
+  RigFrame f = box_at_right_hand(rig);
+  const FrameFeature a = engine.compute(f);
+  REQUIRE(a.valid);
+  REQUIRE(a.object_in_body_valid);
+  // The box's samples are centred on its origin: its position in the torso frame, over the size.
+  const Eigen::Vector3d expect = f.bone(Bone::torso).inverse().apply(f.object.position) / body_size(rig);
+  for (int i = 0; i < 3; ++i) CHECK(a.object_in_body[i] == Approx(expect[i]).margin(1e-3));
+  // Moving the whole scene (body and object) changes nothing; moving the object does.
+  RigFrame g = f;
+  const Pose shift{Eigen::Vector3d(1.0, -2.0, 0.0), Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()))};
+  for (auto& b : g.bones) b = shift * b;
+  g.object = shift * g.object;
+  const FrameFeature b = engine.compute(g);
+  for (int i = 0; i < 3; ++i) CHECK(b.object_in_body[i] == Approx(a.object_in_body[i]).margin(1e-5));
+  g = f;
+  g.object.position.z() += 0.2;
+  const FrameFeature c = engine.compute(g);
+  CHECK(c.object_in_body[1] != Approx(a.object_in_body[1]).margin(1e-3));  // torso +Y is up
+  CHECK(body_size(rig) == Approx(0.56 + 0.45 + 0.43));
+}

@@ -195,8 +195,60 @@ TEST_CASE("blobs round-trip and bad blobs are errors", "[methods]") {
 }
 
 TEST_CASE("method names", "[methods]") {
-  CHECK(parse_method_list("all").size() == 7);
+  CHECK(parse_method_list("all").size() == 8);  // the paper's three, multi_pfh_rel, four baselines
   CHECK(parse_method_list("pos,multi_pfh") == std::vector<std::string>{"pos", "multi_pfh"});
   CHECK_THROWS_AS(parse_method_list("pos,nope"), BisectorError);
   CHECK_THROWS_AS(make_method("nope", PipelineConfig{}), BisectorError);
+}
+
+TEST_CASE("extended: multi_pfh_rel is eq. 5 plus 0.02 x the L1 of the object's body-relative position", "[methods]") {
+  const PipelineConfig cfg;
+  const auto rel = make_method("multi_pfh_rel", cfg);
+  const auto paper = make_method("multi_pfh", cfg);
+  REQUIRE(rel->dim() == paper->dim() + 3);
+  std::mt19937 rng(7);
+  for (int k = 0; k < 20; ++k) {
+    auto a = random_feature(rng), b = random_feature(rng);
+    a.object_in_body = {0.1f * k, -0.2f, 0.3f};
+    b.object_in_body = {0.0f, 0.1f * k, -0.4f};
+    a.object_in_body_valid = b.object_in_body_valid = true;
+    const auto fa = rel->compute(RigFrame{}, RigConfig{}, &a), fb = rel->compute(RigFrame{}, RigConfig{}, &b);
+    REQUIRE(fa.valid);
+    const double l1 = std::abs(a.object_in_body[0] - b.object_in_body[0]) +
+                      std::abs(a.object_in_body[1] - b.object_in_body[1]) +
+                      std::abs(a.object_in_body[2] - b.object_in_body[2]);
+    CHECK(rel->distance(fa.flat.data(), fb.flat.data()) ==
+          Approx(pipeline::frame_distance(a, b, cfg.feature) + 0.02 * l1).epsilon(1e-5));
+    // Key-frames as MULTI+PFH: d_multi only.
+    CHECK(rel->keyframe_distance(fa.flat.data(), fb.flat.data()) ==
+          Approx(pipeline::d_multi(a, b, cfg.feature)).epsilon(1e-5));
+  }
+  // A frame without the position is not a valid frame of this method.
+  auto c = random_feature(rng);
+  CHECK_FALSE(rel->compute(RigFrame{}, RigConfig{}, &c).valid);
+}
+
+TEST_CASE("IBS feature blobs carry the object's position (version 2) and read version 1", "[methods]") {
+  std::mt19937 rng(3);
+  auto f = random_feature(rng);
+  f.object_in_body = {0.25f, -0.5f, 1.0f};
+  f.object_in_body_valid = true;
+  auto blob = encode_frame_feature(f);
+  auto back = decode_frame_feature(blob.data(), blob.size());
+  REQUIRE(back.ok());
+  CHECK(back->object_in_body_valid);
+  CHECK(back->object_in_body == f.object_in_body);
+  // The same blob as version 1 wrote it: no position at the end.
+  std::vector<uint8_t> v1(blob.begin(), blob.end() - 13);
+  v1[1] = 1;
+  auto old = decode_frame_feature(v1.data(), v1.size());
+  INFO((old.ok() ? "" : old.error().to_string()));
+  REQUIRE(old.ok());
+  CHECK_FALSE(old->object_in_body_valid);
+  CHECK(old->pfh == f.pfh);
+  // Truncated in the position: an error at its offset.
+  std::vector<uint8_t> cut(blob.begin(), blob.end() - 2);
+  auto bad = decode_frame_feature(cut.data(), cut.size());
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().message.find("object position") != std::string::npos);
 }

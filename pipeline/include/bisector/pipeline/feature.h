@@ -48,7 +48,16 @@ struct FrameFeature {
   std::array<std::vector<float>, kLevelCount> V;  ///< V[r] has kLevelSizes[r] entries
   std::array<float, kPfhBins> pfh{};              ///< sums to 1 when valid
   IbsSummary ibs;
+  /// Where the object is relative to the body: the centre of the object's samples in the torso
+  /// (pelvis) frame, divided by the body's size (torso + thigh + shin length, about 0.8 m for
+  /// a 1.75 m subject), so subjects of any size compare. Not part of the paper's feature: the
+  /// extended method multi_pfh_rel adds it (docs/methods.md). Set on every valid frame.
+  std::array<float, 3> object_in_body{};
+  bool object_in_body_valid = false;
 };
+
+/// The body size object_in_body is measured in: torso + left thigh + left shin length (m).
+double body_size(const RigConfig& rig);
 
 /// Wall time of each stage of one compute() (seconds), for the benchmark and logs.
 struct FeatureTimings {
