@@ -82,6 +82,22 @@ struct OnlinePipeline::Impl {
   LiveCounters c;
   LatencyLog feature_lat, event_lat;
   std::atomic<bool> stopping{false};
+  // A stage failed: the first exception, kept for run() to rethrow. Every wait below also
+  // wakes on it, so no stage waits for a result that will never come.
+  std::atomic<bool> failed{false};
+  std::mutex failure_mu;
+  std::exception_ptr failure;
+  void fail(std::exception_ptr e) {
+    {
+      std::lock_guard lock(failure_mu);
+      if (!failure) failure = e;
+    }
+    failed = true;
+    source.stop();
+    frames.close();
+    std::lock_guard lock(reorder_mu);
+    reorder_cv.notify_all();
+  }
   std::atomic<uint64_t> keyframes{0};  // written by the recognizer stage
 
   Impl(drivers::Source& src, const RigConfig& r, std::optional<OnlineRecognizer> rec, LiveOptions o)
@@ -165,28 +181,41 @@ struct OnlinePipeline::Impl {
 
   // Stage 2 (several threads): one feature per frame.
   void feature_worker() {
-    while (true) {
-      uint64_t seq = 0;
-      std::optional<FrameJob> job;
-      {
-        // Taking a frame and its sequence number is one step, so results have no gaps and
-        // keep the queue's order; a worker waiting here holds only take_mu.
-        std::lock_guard take(take_mu);
-        job = frames.pop(std::chrono::milliseconds(50));
-        if (job) seq = next_seq++;
+    // However the loop ends (the queue drained, or a throw), this worker is no longer running:
+    // the recognizer stage waits on that count.
+    struct Done {
+      Impl& m;
+      ~Done() {
+        std::lock_guard lock(m.reorder_mu);
+        --m.workers_running;
+        m.reorder_cv.notify_all();
       }
-      if (!job) {
-        if (frames.closed_and_empty()) break;
-        continue;
+    } done{*this};
+    try {
+      while (!failed) {
+        uint64_t seq = 0;
+        std::optional<FrameJob> job;
+        {
+          // Taking a frame and its sequence number is one step, so results have no gaps and
+          // keep the queue's order; a worker waiting here holds only take_mu.
+          std::lock_guard take(take_mu);
+          job = frames.pop(std::chrono::milliseconds(50));
+          if (job) seq = next_seq++;
+        }
+        if (!job) {
+          if (frames.closed_and_empty()) break;
+          continue;
+        }
+        if (opts.feature_fault) opts.feature_fault(job->frame);
+        FeatureJob r{engine.compute(job->frame), job->arrival, wall()};
+        std::lock_guard lock(reorder_mu);
+        reorder.emplace(seq, std::move(r));
+        reorder_cv.notify_all();
       }
-      FeatureJob r{engine.compute(job->frame), job->arrival, wall()};
-      std::lock_guard lock(reorder_mu);
-      reorder.emplace(seq, std::move(r));
-      reorder_cv.notify_all();
+    } catch (...) {
+      // This frame's result will never come: fail the run rather than wait for it.
+      fail(std::current_exception());
     }
-    std::lock_guard lock(reorder_mu);
-    --workers_running;
-    reorder_cv.notify_all();
   }
 
   // Stage 3: features in frame order -> key-frames -> recognizer -> sinks.
@@ -215,13 +244,14 @@ struct OnlinePipeline::Impl {
       {
         std::unique_lock lock(reorder_mu);
         reorder_cv.wait_for(lock, std::chrono::milliseconds(100), [&] {
-          return (!reorder.empty() && reorder.begin()->first == want) || workers_running == 0;
+          return (!reorder.empty() && reorder.begin()->first == want) || workers_running == 0 || failed;
         });
         if (!reorder.empty() && reorder.begin()->first == want) {
           job = std::move(reorder.begin()->second);
           reorder.erase(reorder.begin());
           ++want;
-        } else if (workers_running == 0 && reorder.empty()) {
+        } else if (failed || (workers_running == 0 && reorder.empty())) {
+          // Failed: the frames in order up to the failure are delivered; the rest never come.
           break;
         }
       }
@@ -279,17 +309,12 @@ LiveCounters OnlinePipeline::run() {
   if (nworkers <= 0) nworkers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   m.workers_running = nworkers;
   boost::asio::thread_pool pool(static_cast<size_t>(nworkers + 2));
-  std::exception_ptr failure;
-  std::mutex failure_mu;
   auto guarded = [&](auto fn) {
     return [&, fn] {
       try {
         fn();
       } catch (...) {
-        std::lock_guard lock(failure_mu);
-        if (!failure) failure = std::current_exception();
-        m.source.stop();
-        m.frames.close();
+        m.fail(std::current_exception());
       }
     };
   };
@@ -303,7 +328,7 @@ LiveCounters OnlinePipeline::run() {
   }
   LiveCounters c = counters();
   for (EventSink* s : m.sinks) s->close(c);
-  if (failure) std::rethrow_exception(failure);
+  if (m.failure) std::rethrow_exception(m.failure);
   return c;
 }
 

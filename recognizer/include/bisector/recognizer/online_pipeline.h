@@ -70,6 +70,9 @@ struct LiveOptions {
   RecognizerOptions recognizer;
   std::string record_path;      ///< if set, every raw sample is recorded here (never dropped)
   double tick_interval = 0.5;   ///< s of wall time between ticks
+  /// Fault injection (tests): called by the feature stage before each frame's feature; an
+  /// exception from it fails the stage as a failing feature engine would.
+  std::function<void(const RigFrame&)> feature_fault;
 };
 
 class OnlinePipeline {
@@ -81,6 +84,8 @@ class OnlinePipeline {
   ~OnlinePipeline();
   void add_sink(EventSink* sink);
   /// Runs until the source ends or stop() is called; drains every stage, joins every thread.
+  /// A stage that throws ends the run promptly: the source is stopped, what was recognised
+  /// before the failure is delivered and the sinks closed, then the exception is rethrown.
   LiveCounters run();
   /// Thread-safe (call it from a signal handler's executor): ends the stream and drains.
   void stop();
