@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 using namespace bisector;
 using namespace bisector::replay;
@@ -61,6 +62,21 @@ double lowest(const synth::ObjectModel& m, const Pose& p) {
   double z = 1e9;
   for (const auto& v : synth::object_mesh(m).vertices) z = std::min(z, p.apply(v).z());
   return z;
+}
+
+// The prop of `req` on the loaded clip; a failure stops the test with its message.
+Prop scripted(const Loaded& l, const PropRequest& req) {
+  auto p = make_prop(*l.imp, req);
+  INFO((p.ok() ? "" : p.error().to_string()));
+  REQUIRE(p.ok());
+  return std::move(*p);
+}
+PropRequest request(PropKind kind, int frame, int release = -1) {
+  PropRequest r;
+  r.kind = kind;
+  r.frame = frame;
+  r.release = release;
+  return r;
 }
 
 bool same_pose(const Pose& a, const Pose& b, double tol = 1e-9) {
@@ -163,12 +179,7 @@ TEST_CASE("prop carry: the track and mesh round-trip through import bvh") {
 TEST_CASE("prop obstacle: on the floor under the crossing, clear of the body") {
   REQUIRE_CMU();
   auto l = load("141_09.bvh");
-  PropRequest req;
-  req.kind = PropKind::obstacle;
-  req.frame = 85;
-  auto p = make_prop(*l.imp, req);
-  INFO((p.ok() ? "" : p.error().to_string()));
-  REQUIRE(p.ok());
+  const auto p = std::make_optional(scripted(l, request(PropKind::obstacle, 85)));
   CHECK(p->report.clearance >= 0.02 - 1e-9);  // the fitted obstacle keeps a 2 cm margin
   CHECK(p->report.max_penetration == 0.0);
   CHECK(std::abs(p->report.lowest_point) < 1e-6);
@@ -195,12 +206,7 @@ TEST_CASE("prop obstacle: on the floor under the crossing, clear of the body") {
 TEST_CASE("prop seat: its top meets the thighs of the seated subject") {
   REQUIRE_CMU();
   auto l = load("143_18.bvh");
-  PropRequest req;
-  req.kind = PropKind::seat;
-  req.frame = 251;
-  auto p = make_prop(*l.imp, req);
-  INFO((p.ok() ? "" : p.error().to_string()));
-  REQUIRE(p.ok());
+  const auto p = std::make_optional(scripted(l, request(PropKind::seat, 251)));
   const auto b = bones_at(*l.imp, 251);
   const RigConfig& rig = l.imp->rig();
   const Bone t = Bone::left_thigh;
