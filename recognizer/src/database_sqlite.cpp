@@ -335,21 +335,26 @@ Result<int64_t> Database::add_clip(const ClipRecord& clip) {
   return id;
 }
 
-Result<std::vector<ClipRecord>> Database::clip_records(const std::string& method) {
-  Stmt s(impl_->db,
-         "SELECT c.id, c.label, c.object, c.session_path, c.session_hash, c.segment, "
-         "c.frame_begin, c.frame_end, c.start_time, c.end_time, k.method, k.method_version, "
-         "k.method_params, k.frames, k.skipped_invalid, k.keyframe_indices, k.keyframe_times, "
-         "k.keyframe_features FROM clips c JOIN clip_keyframes k ON k.clip_id = c.id "
-         "WHERE k.method = ? ORDER BY c.id");
-  s.bind(1, method);
+namespace {
+const char* kClipColumns =
+    "SELECT c.id, c.label, c.object, c.session_path, c.session_hash, c.segment, "
+    "c.frame_begin, c.frame_end, c.start_time, c.end_time, k.method, k.method_version, "
+    "k.method_params, k.frames, k.skipped_invalid, k.keyframe_indices, k.keyframe_times, "
+    "k.keyframe_features FROM clips c JOIN clip_keyframes k ON k.clip_id = c.id ";
+
+// Rows of kClipColumns, one per (clip, method), grouped into clips (rows of one clip adjacent).
+Result<std::vector<ClipRecord>> read_clip_rows(Stmt& s, const std::string& path) {
   std::vector<ClipRecord> out;
   int rc;
   while ((rc = s.step()) == SQLITE_ROW) {
-    ClipRecord c;
-    c.id = s.i64(0), c.label = s.text(1), c.object = s.text(2), c.session_path = s.text(3);
-    c.session_hash = s.text(4), c.segment = static_cast<int>(s.i64(5));
-    c.frame_begin = s.i64(6), c.frame_end = s.i64(7), c.start = s.f64(8), c.end = s.f64(9);
+    if (out.empty() || out.back().id != s.i64(0)) {
+      ClipRecord c;
+      c.id = s.i64(0), c.label = s.text(1), c.object = s.text(2), c.session_path = s.text(3);
+      c.session_hash = s.text(4), c.segment = static_cast<int>(s.i64(5));
+      c.frame_begin = s.i64(6), c.frame_end = s.i64(7), c.start = s.f64(8), c.end = s.f64(9);
+      out.push_back(std::move(c));
+    }
+    ClipRecord& c = out.back();
     ClipKeyframes k;
     k.method = s.text(10), k.method_version = static_cast<int>(s.i64(11));
     k.method_params = s.text(12), k.frames = static_cast<int>(s.i64(13));
@@ -361,15 +366,35 @@ Result<std::vector<ClipRecord>> Database::clip_records(const std::string& method
     auto blobs = unpack_blobs(feats.data(), feats.size());
     if (!blobs.ok())
       return Error{
-          "clip " + std::to_string(c.id) + " (" + method + "): " + blobs.error().to_string(),
-          impl_->path,
+          "clip " + std::to_string(c.id) + " (" + k.method + "): " + blobs.error().to_string(),
+          path,
           {},
           {}};
     k.blobs = std::move(blobs.value());
     c.keyframes.push_back(std::move(k));
-    out.push_back(std::move(c));
   }
-  if (rc != SQLITE_DONE) return impl_->err("cannot read clips");
+  if (rc != SQLITE_DONE) return Error{"cannot read clips", path, {}, {}};
+  return out;
+}
+}  // namespace
+
+Result<std::vector<ClipRecord>> Database::clip_records(const std::string& method) {
+  Stmt s(impl_->db, (std::string(kClipColumns) + "WHERE k.method = ? ORDER BY c.id").c_str());
+  s.bind(1, method);
+  return read_clip_rows(s, impl_->path);
+}
+
+Result<std::vector<ClipRecord>> Database::all_clip_records() {
+  Stmt s(impl_->db, (std::string(kClipColumns) + "ORDER BY c.id, k.method").c_str());
+  return read_clip_rows(s, impl_->path);
+}
+
+Result<std::vector<SessionRecord>> Database::sessions() {
+  Stmt s(impl_->db, "SELECT hash, path, status, error, clips FROM sessions ORDER BY path, hash");
+  std::vector<SessionRecord> out;
+  while (s.step() == SQLITE_ROW)
+    out.push_back({s.text(0), s.text(1), s.text(2), s.text(3), static_cast<int>(s.i64(4))});
+  if (s.rc() != SQLITE_DONE) return impl_->err("cannot read sessions");
   return out;
 }
 
@@ -402,6 +427,14 @@ Status Database::set_meta(const std::string& key, const std::string& value) {
   s.bind(1, key).bind(2, value);
   if (s.step() != SQLITE_DONE) return impl_->err("cannot write meta " + key);
   return {};
+}
+
+Result<std::map<std::string, std::string>> Database::all_meta() {
+  Stmt s(impl_->db, "SELECT key, value FROM meta WHERE key <> 'schema_version' ORDER BY key");
+  std::map<std::string, std::string> out;
+  while (s.step() == SQLITE_ROW) out[s.text(0)] = s.text(1);
+  if (s.rc() != SQLITE_DONE) return impl_->err("cannot read meta");
+  return out;
 }
 
 Result<std::optional<std::string>> Database::meta(const std::string& key) {

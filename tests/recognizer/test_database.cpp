@@ -92,6 +92,24 @@ TEST_CASE("clips, sessions and thresholds round-trip", "[database]") {
   CHECK(*db->class_threshold("pick_up") == 0.0125);
   CHECK_FALSE(db->class_threshold("hold")->has_value());
   CHECK(db->class_thresholds()->size() == 1);
+  REQUIRE(db->record_failed_session("h0", "/data/a0", "truncated").ok());
+  auto sessions = db->sessions();
+  REQUIRE(sessions.ok());
+  REQUIRE(sessions->size() == 2);
+  CHECK((*sessions)[0].path == "/data/a0");  // by path
+  CHECK((*sessions)[0].status == "failed");
+  CHECK((*sessions)[1].clips == 2);
+  auto all = db->all_clip_records();
+  REQUIRE(all.ok());
+  REQUIRE(all->size() == 2);
+  REQUIRE((*all)[0].keyframes.size() == 2);  // both methods of the clip, by name
+  CHECK((*all)[0].keyframes[0].method == "multi_pfh");
+  CHECK((*all)[0].keyframes[1].method == "pos");
+  CHECK((*all)[1].id > (*all)[0].id);
+  auto meta = db->all_meta();
+  REQUIRE(meta.ok());
+  CHECK(meta->at("threshold.pick_up") == "0.0125");
+  CHECK(meta->count("schema_version") == 0);
   // Re-adding the same session replaces its clips.
   REQUIRE(db->add_session({"h1", "/data/h1", "indexed", "", 0}, {clip("pick_up", "h1", 0)}).ok());
   CHECK(count_clips(*db) == 1);

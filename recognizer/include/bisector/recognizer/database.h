@@ -135,8 +135,12 @@ class Database {
   /// Records a session that could not be indexed (no clips).
   Status record_failed_session(const std::string& hash, const std::string& path,
                                const std::string& error);
+  /// Every session record (indexed and failed), ordered by path, then hash.
+  Result<std::vector<SessionRecord>> sessions();
   /// Every clip with key-frames of `method`, ordered by id; `keyframes` holds that method only.
   Result<std::vector<ClipRecord>> clip_records(const std::string& method);
+  /// Every clip with the key-frames of all its methods (ordered by method name), ordered by id.
+  Result<std::vector<ClipRecord>> all_clip_records();
   /// Every clip of an IBS method ("multi_pfh" default), key-frames decoded.
   Result<std::vector<Clip>> clips_for_method(const std::string& method = "multi_pfh");
   /// Adds one clip (with its key-frames) outside any session; returns its id.
@@ -161,6 +165,8 @@ class Database {
   // --- meta (key/value) ---
   Status set_meta(const std::string& key, const std::string& value);
   Result<std::optional<std::string>> meta(const std::string& key);
+  /// Every meta entry (thresholds, index rate, ...) except schema_version, ordered by key.
+  Result<std::map<std::string, std::string>> all_meta();
 
  private:
   struct Impl;
