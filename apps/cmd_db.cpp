@@ -1,5 +1,6 @@
-// `bisector db info|list-log|promote`: what a database holds, the live pipeline's
-// interaction log, and turning a logged interaction into a labelled clip.
+// `bisector db info|list-log|promote|copy`: what a database holds, the live pipeline's
+// interaction log, turning a logged interaction into a labelled clip, and moving a database
+// between SQLite and PostgreSQL. Every --db takes a file or a postgresql:// URI.
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
 
@@ -13,7 +14,8 @@ namespace bisector::apps {
 namespace {
 
 recognizer::Database open_existing(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw BisectorError(Error{"no such database", path, {}, {}});
+  if (!recognizer::Database::is_server_target(path) && !std::filesystem::exists(path))
+    throw BisectorError(Error{"no such database", path, {}, {}});
   auto db = recognizer::Database::open(path);
   if (!db.ok()) throw BisectorError(db.error());
   return std::move(db.value());
@@ -23,8 +25,8 @@ void run_info(const std::string& path) {
   auto db = open_existing(path);
   auto info = db.info();
   if (!info.ok()) throw BisectorError(info.error());
-  std::printf("%s: schema %d, %d sessions indexed, %d failed, %d logged interactions\n",
-              path.c_str(), info->schema_version, info->sessions_indexed, info->sessions_failed,
+  std::printf("%s: %s, schema %d, %d sessions indexed, %d failed, %d logged interactions\n",
+              db.path().c_str(), db.engine().c_str(), info->schema_version, info->sessions_indexed, info->sessions_failed,
               info->log_entries);
   for (const auto& [method, by_label] : info->clips) {
     int total = 0;
@@ -66,6 +68,18 @@ void run_promote(const std::string& path, int64_t id, const std::string& label) 
               static_cast<long long>(*clip), label.c_str());
 }
 
+void run_copy(const std::string& from, const std::string& to) {
+  auto src = open_existing(from);
+  auto dst = recognizer::Database::open(to);
+  if (!dst.ok()) throw BisectorError(dst.error());
+  auto r = dst->copy_from(src);
+  if (!r.ok()) throw BisectorError(r.error());
+  std::printf("copied %s (%s) to %s (%s): %d sessions, %d clips, %d logged interactions, %d meta "
+              "entries\n",
+              src.path().c_str(), src.engine().c_str(), dst->path().c_str(), dst->engine().c_str(),
+              r->sessions, r->clips, r->log_entries, r->meta);
+}
+
 }  // namespace
 
 void register_db(CLI::App& app) {
@@ -74,13 +88,13 @@ void register_db(CLI::App& app) {
   cmd->require_subcommand(1);
   auto* info =
       cmd->add_subcommand("info", "Clip counts per method and class, sessions, thresholds");
-  info->add_option("--db", *path, "The database file")->capture_default_str();
+  info->add_option("--db", *path, "The database: a file, or a postgresql:// URI")->capture_default_str();
   info->callback([path] { run_info(*path); });
 
   auto limit = std::make_shared<int>(0);
   auto* list =
       cmd->add_subcommand("list-log", "The interactions the live pipeline logged, newest first");
-  list->add_option("--db", *path, "The database file")->capture_default_str();
+  list->add_option("--db", *path, "The database: a file, or a postgresql:// URI")->capture_default_str();
   list->add_option("--limit", *limit, "Show at most this many (0 = all)")->capture_default_str();
   list->callback([path, limit] { run_list_log(*path, *limit); });
 
@@ -95,8 +109,20 @@ void register_db(CLI::App& app) {
       ->add_option("--class", *label,
                    "Its class: pick_up, put_down, hold, step_over, or another label")
       ->required();
-  promote->add_option("--db", *path, "The database file")->capture_default_str();
+  promote->add_option("--db", *path, "The database: a file, or a postgresql:// URI")->capture_default_str();
   promote->callback([path, id, label] { run_promote(*path, *id, *label); });
+
+  auto from = std::make_shared<std::string>(), to = std::make_shared<std::string>();
+  auto* copy = cmd->add_subcommand(
+      "copy",
+      "Copy a whole database into a new one, between SQLite and PostgreSQL either way:\n"
+      "sessions, clips (ids kept) with every method's key-frames, the interaction log with its\n"
+      "promotions, thresholds and meta, in one transaction. DST must be empty.\n"
+      "  bisector db copy interactions.db postgresql://lab@dbhost/bisector\n"
+      "A server's password comes from ~/.pgpass or PGPASSFILE, never from the command line.");
+  copy->add_option("SRC", *from, "The database to copy (file or postgresql:// URI)")->required();
+  copy->add_option("DST", *to, "The new database (file or postgresql:// URI)")->required();
+  copy->callback([from, to] { run_copy(*from, *to); });
 }
 
 }  // namespace bisector::apps

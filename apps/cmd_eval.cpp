@@ -39,7 +39,7 @@ std::vector<recognizer::Sequence> sequences(const recognizer::FeatureMethod& met
 }
 
 recognizer::Database open_db(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw BisectorError(Error{"no such database", path, {}, {}});
+  if (!recognizer::Database::is_server_target(path) && !std::filesystem::exists(path)) throw BisectorError(Error{"no such database", path, {}, {}});
   auto db = recognizer::Database::open(path);
   if (!db.ok()) throw BisectorError(db.error());
   return std::move(*db);

@@ -23,6 +23,7 @@ struct LiveArgs {
   std::string config;
   std::string record;
   std::string json;
+  std::string log_spill;
   bool json_features = false;
   bool print = false;
   bool no_log = false;
@@ -94,7 +95,10 @@ void register_live(CLI::App& app) {
       "logged into the database's interaction log (review with `bisector db list-log`).\n"
       "Live sources drop frames (counted) when features fall behind; replay never drops.");
   cmd->add_option("--source", a->source, "Source spec:\n" + replay::source_usage())->required();
-  cmd->add_option("--db", a->db, "Interaction database (from `bisector index`); without it only features run");
+  cmd->add_option("--db", a->db,
+                  "Interaction database (from `bisector index`): a file (SQLite), or a PostgreSQL\n"
+                  "server as postgresql://USER@HOST[:PORT]/DBNAME[?sslmode=require] (password from\n"
+                  "~/.pgpass or PGPASSFILE, never on the command line). Without it only features run");
   cmd->add_option("--rig", a->rig, "Rig config for hardware sources (replay uses the session's rig)");
   cmd->add_option("--object", a->object,
                   "Match against the database's clips of this object only (default: the rig's "
@@ -105,6 +109,10 @@ void register_live(CLI::App& app) {
   cmd->add_flag("--json-features", a->json_features, "With --json: also one line per feature frame");
   cmd->add_flag("--print", a->print, "Only check the stream: per-sensor rate, status and pose once a second");
   cmd->add_flag("--no-log", a->no_log, "Do not write events into the database's interaction log");
+  cmd->add_option("--log-spill", a->log_spill,
+                  "While the database is unreachable, logged events wait in memory, then in this\n"
+                  "local SQLite file, and are written when it is back (default: DB-spill.db beside\n"
+                  "a file; ~/.local/state/bisector/log-spill-HASH.db for a server)");
   cmd->add_option("--seconds", a->seconds, "With --print: stop after this many seconds");
   cmd->add_option("--threshold-scale", a->threshold_scale, "Multiply every class threshold (stricter < 1 < looser)");
   cmd->add_option("--feature-rate", a->feature_rate, "Frames per second given to the feature stage");
@@ -125,6 +133,7 @@ void register_live(CLI::App& app) {
     o.json_path = a->json;
     o.json_features = a->json_features;
     o.log_to_db = !a->no_log;
+    o.log_spill = a->log_spill;
     o.console = a->json != "-";
     auto r = recognizer::run_online(o);
     std::FILE* out = a->json == "-" ? stderr : stdout;

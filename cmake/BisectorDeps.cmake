@@ -11,6 +11,7 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 find_package(benchmark QUIET)
 find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 

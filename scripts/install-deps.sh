@@ -6,6 +6,7 @@ PKGS=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libqhull-dev libusb-1.0-0-dev libboost-dev catch2
   libtomlplusplus-dev libcli11-dev libspdlog-dev libsqlite3-dev sqlite3
+  libpq-dev postgresql
   libassimp-dev libnanoflann-dev libcairo2-dev libbenchmark-dev
   umockdev libumockdev-dev can-utils clang libclang-rt-14-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib dpkg-dev file

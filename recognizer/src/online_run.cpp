@@ -64,7 +64,11 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   std::optional<JsonLinesSink> json;
   if (!opts.json_path.empty()) pipeline.add_sink(&json.emplace(opts.json_path, opts.json_features));
   std::optional<DatabaseLogSink> dblog;
-  if (!opts.db_path.empty() && opts.log_to_db) pipeline.add_sink(&dblog.emplace(opts.db_path, opts.source));
+  if (!opts.db_path.empty() && opts.log_to_db) {
+    LogWriterOptions lw;
+    lw.spill_path = opts.log_spill;
+    pipeline.add_sink(&dblog.emplace(opts.db_path, opts.source, lw));
+  }
   for (EventSink* sink : opts.sinks) pipeline.add_sink(sink);
   if (opts.on_start) opts.on_start(pipeline);
 

@@ -127,18 +127,13 @@ void JsonLinesSink::close(const LiveCounters& c) {
 
 // ---------------------------------------------------------------- database
 
-DatabaseLogSink::DatabaseLogSink(std::string db_path, std::string source_name)
-    : path_(std::move(db_path)), source_(std::move(source_name)) {}
+DatabaseLogSink::DatabaseLogSink(std::string db_target, std::string source_name,
+                                 LogWriterOptions opts, double close_timeout_s)
+    : source_(std::move(source_name)),
+      close_timeout_s_(close_timeout_s),
+      writer_(std::move(db_target), std::move(opts)) {}
 
 void DatabaseLogSink::on_event(const InteractionEvent& e) {
-  if (!db_) {
-    auto d = Database::open(path_);
-    if (!d) {
-      spdlog::error("interaction log: {}", d.error().to_string());
-      return;
-    }
-    db_.emplace(std::move(d).value());
-  }
   LoggedInteraction li;
   li.label = e.label;
   li.start = e.start_time;
@@ -149,12 +144,13 @@ void DatabaseLogSink::on_event(const InteractionEvent& e) {
   li.frame_begin = static_cast<int64_t>(e.start_frame);
   li.frame_end = static_cast<int64_t>(e.end_frame);
   for (const auto& k : e.keyframes) li.keyframes.push_back(k.feature);
-  auto id = db_->log_interaction(li);
-  if (!id) {
-    spdlog::error("interaction log: {}", id.error().to_string());
-    return;
-  }
-  ids_.push_back(*id);
+  writer_.submit(std::move(li));
+}
+
+void DatabaseLogSink::close(const LiveCounters&) {
+  const auto st = writer_.close(close_timeout_s_);
+  if (st.pending() == 0)
+    spdlog::info("interaction log: {} interactions written", st.written);
 }
 
 }  // namespace bisector::recognizer

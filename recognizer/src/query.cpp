@@ -13,7 +13,8 @@ QueryResult run_query(const QueryOptions& a) {
     throw BisectorError("give exactly one of --session FILE or --frame FILE:N");
   const PipelineConfig& cfg = a.config;
   const auto method = make_method(a.method, cfg);
-  if (!std::filesystem::exists(a.db)) throw BisectorError(Error{"no such database", a.db, {}, {}});
+  if (!Database::is_server_target(a.db) && !std::filesystem::exists(a.db))
+    throw BisectorError(Error{"no such database", a.db, {}, {}});
   auto db = Database::open(a.db);
   if (!db.ok()) throw BisectorError(db.error());
   auto recs = db->clip_records(method->name());

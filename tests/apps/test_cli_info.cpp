@@ -97,7 +97,7 @@ TEST_CASE("bisector info describes an interaction database") {
   const Run r = run("info " + path);
   INFO(r.out);
   REQUIRE(r.code == 0);
-  CHECK_THAT(r.out, Catch::Contains("(SQLite, schema 1)"));
+  CHECK_THAT(r.out, Catch::Contains("(SQLite, schema " + std::to_string(recognizer::kSchemaVersion) + ")"));
   CHECK_THAT(r.out, Catch::Contains("sessions   5 indexed, 0 failed"));
   CHECK_THAT(r.out, Catch::Contains("clips      5\n"));
   // One row per object with the manifest's count under its class.

@@ -108,7 +108,7 @@ TEST_CASE("clips, sessions and thresholds round-trip", "[database]") {
   CHECK((*all)[1].id > (*all)[0].id);
   auto meta = db->all_meta();
   REQUIRE(meta.ok());
-  CHECK(meta->at("threshold.pick_up") == "0.0125");
+  CHECK(std::stod(meta->at("threshold.pick_up")) == 0.0125);
   CHECK(meta->count("schema_version") == 0);
   // Re-adding the same session replaces its clips.
   REQUIRE(db->add_session({"h1", "/data/h1", "indexed", "", 0}, {clip("pick_up", "h1", 0)}).ok());

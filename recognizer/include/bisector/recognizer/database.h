@@ -1,7 +1,9 @@
 // The interaction database: indexed clips (key-frames per feature method), the sessions they
-// came from, the live pipeline's interaction log, and per-class thresholds. One SQLite file
-// (WAL mode, so one writer and any number of readers in other processes); the only SQLite
-// adapter is database_sqlite.cpp. This header speaks std types only.
+// came from, the live pipeline's interaction log, and per-class thresholds. Either an SQLite
+// file (the embedded default: WAL mode, one writer and any number of readers in other
+// processes) or a PostgreSQL server (a postgresql:// URI: any number of writers). The logic is
+// database.cpp, once for both; the engines' adapters are sql_sqlite.cpp and sql_postgres.cpp.
+// This header speaks std types only.
 #pragma once
 
 #include <bisector/pipeline/feature.h>
@@ -16,7 +18,7 @@
 
 namespace bisector::recognizer {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
 /// One method's key-frames of a clip.
 struct ClipKeyframes {
@@ -76,6 +78,14 @@ struct LoggedInteraction {
   std::vector<pipeline::FrameFeature> keyframes;
   double created_at = 0.0;  ///< unix seconds (filled by the database)
   std::optional<int64_t> promoted_clip;
+  /// Unique per interaction (empty: the database makes one). A writer that sets it before the
+  /// first attempt may retry freely: logging a key already stored returns the stored id.
+  std::string key;
+};
+
+/// What Database::copy_from moved.
+struct CopyReport {
+  int sessions = 0, clips = 0, log_entries = 0, meta = 0;
 };
 
 /// One feature method's key-frames over the whole database.
@@ -108,21 +118,34 @@ struct DatabaseInfo {
 };
 
 /// Opens or creates a database, migrating older schemas. All member functions report
-/// failures as Errors naming the file; none throws. One Database per thread (SQLite
-/// connections are not shared); several processes may open the same file.
+/// failures as Errors naming the file (or the URI, its password left out); none throws. One
+/// Database per thread (connections are not shared); several processes may open the same one.
+/// Write transactions that conflict with another writer's are retried a bounded number of
+/// times; a PostgreSQL connection found broken is re-established on the next call.
 class Database {
  public:
-  static Result<Database> open(const std::string& path);
+  /// `target`: a file path (SQLite, created if missing), or a "postgresql://..." /
+  /// "postgres://..." URI (libpq's syntax: user, host, port, dbname, sslmode=...; what it
+  /// leaves out comes from the PG* environment variables, the password from ~/.pgpass or
+  /// PGPASSFILE). The server's database must exist; the schema is created in it.
+  static Result<Database> open(const std::string& target);
+  /// Whether `target` names a server (a postgresql:// or postgres:// URI) rather than a file.
+  static bool is_server_target(const std::string& target);
   /// Opens an existing database without writing to it (no migration, journal mode left
-  /// alone): for describing a file. An SQLite file without bisector's schema, or with an
-  /// older or newer one, is an Error naming the file.
-  static Result<Database> open_read_only(const std::string& path);
+  /// alone): for describing a file. A database without bisector's schema, or with an
+  /// older or newer one, is an Error naming it.
+  static Result<Database> open_read_only(const std::string& target);
   Database(Database&&) noexcept;
   Database& operator=(Database&&) noexcept;
   ~Database();
 
+  /// The file path, or the URI without its password.
   const std::string& path() const;
   int schema_version() const;
+  /// True for a PostgreSQL server, false for an SQLite file.
+  bool is_server() const;
+  /// "SQLite" or "PostgreSQL".
+  std::string engine() const;
   /// "ok", or SQLite's integrity_check report.
   Result<std::string> integrity_check();
 
@@ -162,17 +185,26 @@ class Database {
 
   Result<DatabaseInfo> info();
 
+  /// Copies everything of `src` (sessions, clips with their ids and every method's
+  /// key-frames, the interaction log with its promotions, thresholds and meta) into this
+  /// database, which must be empty; one transaction. Between the engines in either direction.
+  Result<CopyReport> copy_from(Database& src);
+
   // --- meta (key/value) ---
   Status set_meta(const std::string& key, const std::string& value);
   Result<std::optional<std::string>> meta(const std::string& key);
   /// Every meta entry (thresholds, index rate, ...) except schema_version, ordered by key.
   Result<std::map<std::string, std::string>> all_meta();
 
+  struct Impl;  ///< opaque: the connection and the logic's helpers (database.cpp)
+
  private:
-  struct Impl;
   explicit Database(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+/// A fresh unique key for a logged interaction (128 random bits, hex).
+std::string new_interaction_key();
 
 /// Content hash of a file (64-bit FNV-1a over its bytes, hex), to recognise indexed sessions.
 Result<std::string> file_content_hash(const std::string& path);

@@ -27,6 +27,8 @@ struct OnlineRunOptions {
   bool json_features = false;    ///< also a JSON line per feature frame
   bool console = true;           ///< print events (and a status line on a terminal)
   bool log_to_db = true;         ///< write events into the database's interaction log
+  /// Where logged events wait while the database is unreachable; empty: default_spill_path.
+  std::string log_spill;
   bool handle_signals = true;    ///< Ctrl-C / SIGTERM stop the stream and drain
   bool keep_features = false;    ///< return every feature frame in the result
   /// More sinks of the caller's (the Python module's event queue); they must outlive the run.

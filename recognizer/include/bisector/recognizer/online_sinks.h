@@ -2,6 +2,7 @@
 #pragma once
 
 #include <bisector/recognizer/database.h>
+#include <bisector/recognizer/log_writer.h>
 #include <bisector/recognizer/online_pipeline.h>
 
 #include <cstdio>
@@ -44,18 +45,24 @@ class JsonLinesSink : public EventSink {
   bool features_;
 };
 
-/// Writes every event into the database's interaction log (its own connection, opened on
-/// the recognizer thread's first use).
+/// Writes every event into the database's interaction log through a LogWriter (its own
+/// thread: a slow, locked or unreachable database never holds up the recognizer, and no event
+/// is lost: they wait in memory, then in the spill file, until the database takes them).
+/// close() waits up to `close_timeout_s` for the backlog, then leaves the rest in the spill.
 class DatabaseLogSink : public EventSink {
  public:
-  DatabaseLogSink(std::string db_path, std::string source_name);
+  DatabaseLogSink(std::string db_target, std::string source_name, LogWriterOptions opts = {},
+                  double close_timeout_s = 10.0);
   void on_event(const InteractionEvent& e) override;
-  const std::vector<int64_t>& logged() const { return ids_; }
+  void close(const LiveCounters& c) override;
+  /// Ids of the entries written so far.
+  std::vector<int64_t> logged() const { return writer_.written_ids(); }
+  LogWriterStatus status() const { return writer_.status(); }
 
  private:
-  std::string path_, source_;
-  std::optional<Database> db_;
-  std::vector<int64_t> ids_;
+  std::string source_;
+  double close_timeout_s_;
+  LogWriter writer_;
 };
 
 /// Keeps the events in memory (tests, the demo's final comparison), and with `keep_features`
