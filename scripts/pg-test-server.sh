@@ -43,9 +43,11 @@ case "$cmd" in
       rm -f "$dir/pw"
     fi
     port=$(cat "$dir/port")
-    as_owner "$bin/pg_ctl" -D "$data" -l "$dir/server.log" -w -t 60 \
-      -o "-h 127.0.0.1 -p $port -k $dir -c fsync=off -c max_connections=60" start >/dev/null ||
-      { tail -20 "$dir/server.log" >&2; exit 1; }
+    if ! as_owner "$bin/pg_ctl" -D "$data" status >/dev/null 2>&1; then
+      as_owner "$bin/pg_ctl" -D "$data" -l "$dir/server.log" -w -t 60 \
+        -o "-h 127.0.0.1 -p $port -k $dir -c fsync=off -c max_connections=60" start >/dev/null ||
+        { tail -20 "$dir/server.log" >&2; exit 1; }
+    fi
     # The test database (once).
     if ! as_owner "$bin/psql" -h "$dir" -p "$port" -U bisector -d postgres -tAc \
         "SELECT 1 FROM pg_database WHERE datname='bisector_test'" | grep -q 1; then

@@ -8,11 +8,28 @@
 #  3. the normal build (build/) runs every test (the Catch2 tests and, as the ctest
 #     python/pytest, the Python module's pytest suite), then the package test
 #     (tests/package/run.sh: Debian packages, installed binary, consumer program); this one gates.
+# Both ctest passes run the database tests against SQLite and against a throw-away PostgreSQL
+# server this script starts (scripts/pg-test-server.sh: its own cluster in a temporary folder,
+# on 127.0.0.1 and a Unix socket) and removes on exit, however the run ends.
 # Usage: scripts/test.sh [--quick]   (quick: normal build only)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bash "$root/scripts/install-deps.sh"
 jobs=$(nproc)
+
+pgdir=$(mktemp -d /tmp/bisector-pg.XXXXXX)
+trap 'bash "$root/scripts/pg-test-server.sh" destroy "$pgdir" >/dev/null 2>&1 || true' EXIT
+pgrc=0
+pgenv=$(bash "$root/scripts/pg-test-server.sh" start "$pgdir") || pgrc=$?
+if [ $pgrc = 0 ]; then
+  eval "$pgenv"
+  echo "== PostgreSQL test server: $BISECTOR_TEST_PG =="
+elif [ $pgrc = 3 ]; then
+  echo "!! PostgreSQL is not installed: the database tests run against SQLite only (skipped runs say so)"
+else
+  echo "!! the PostgreSQL test server did not start (see above)"
+  exit 1
+fi
 
 if [ "${1:-}" != "--quick" ]; then
   echo "== AddressSanitizer + UndefinedBehaviorSanitizer build (build-asan/) =="

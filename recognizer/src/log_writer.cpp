@@ -96,6 +96,16 @@ struct LogWriter::State {
     return true;
   }
 
+  // Under mu. Moves the memory queue to the spill, oldest first (so that the spill, drained
+  // in order, keeps the order of submission); false if the spill failed.
+  bool spill_all_locked() {
+    while (!mem.empty()) {
+      if (!spill_locked(mem.front())) return false;
+      mem.pop_front();
+    }
+    return true;
+  }
+
   void failed(const Error& e) {
     std::lock_guard lk(mu);
     if (st.reachable || st.last_error != e.to_string())
@@ -142,9 +152,12 @@ struct LogWriter::State {
           continue;
         }
         std::lock_guard lk(mu);
-        if (!mem.empty() && mem.front().key == head->key) mem.pop_front();
-        ++st.written;
-        ids.push_back(*id);
+        // Unless it was moved to the spill meanwhile (where its drain finds it written).
+        if (!mem.empty() && mem.front().key == head->key) {
+          mem.pop_front();
+          ++st.written;
+          ids.push_back(*id);
+        }
         st.reachable = true;
         backoff = opts.retry_initial_s;
         cv.notify_all();
@@ -235,11 +248,13 @@ void LogWriter::submit(LoggedInteraction e) {
       spdlog::warn("interaction log: {} entries waiting; spilling to {}", s_->mem.size(),
                    s_->st.spill_path);
     s_->spilling = true;
-    if (s_->spill_locked(e)) {
+    if (s_->spill_all_locked() && s_->spill_locked(e)) {
       s_->cv.notify_all();
       return;
     }
-    // The spill failed too (a full disk?): hold it in memory beyond the bound, not lose it.
+    // The spill failed too (a full disk?): hold it in memory beyond the bound rather than
+    // lose it (written before the spill's entries: the one case where order is not kept).
+    s_->spilling = false;
   }
   s_->mem.push_back(std::move(e));
   s_->cv.notify_all();
@@ -275,7 +290,7 @@ LogWriterStatus LogWriter::close(double timeout_s) {
     std::unique_lock lk(s_->mu);
     // What is still in memory goes to the spill for the next writer (an entry the thread is
     // writing right now may land in the database as well: its key makes the later drain skip it).
-    while (!s_->mem.empty() && s_->spill_locked(s_->mem.front())) s_->mem.pop_front();
+    s_->spill_all_locked();
     s_->abandon = true;
     s_->cv.notify_all();
     // A thread stuck in a call to an unresponsive server is left to finish on its own.

@@ -68,6 +68,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
     LogWriterOptions lw;
     lw.spill_path = opts.log_spill;
     pipeline.add_sink(&dblog.emplace(opts.db_path, opts.source, lw));
+    if (console) console->add_status([&dblog] { return dblog->status_text(); });
   }
   for (EventSink* sink : opts.sinks) pipeline.add_sink(sink);
   if (opts.on_start) opts.on_start(pipeline);

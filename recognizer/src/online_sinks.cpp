@@ -62,6 +62,8 @@ void ConsoleSink::on_tick(const Tick& t) {
                t.stream_time, cand.c_str(), static_cast<unsigned long long>(t.counters.features),
                static_cast<unsigned long long>(t.counters.keyframes),
                static_cast<unsigned long long>(t.counters.dropped));
+  if (more_)
+    if (const auto m = more_(); !m.empty()) std::fprintf(out_, "  %s", m.c_str());
   std::fflush(out_);
   status_shown_ = true;
 }
@@ -145,6 +147,12 @@ void DatabaseLogSink::on_event(const InteractionEvent& e) {
   li.frame_end = static_cast<int64_t>(e.end_frame);
   for (const auto& k : e.keyframes) li.keyframes.push_back(k.feature);
   writer_.submit(std::move(li));
+}
+
+std::string DatabaseLogSink::status_text() const {
+  const auto st = writer_.status();
+  if (st.pending() == 0) return {};
+  return fmt::format("log: {} pending{}", st.pending(), st.reachable ? "" : " (database unreachable)");
 }
 
 void DatabaseLogSink::close(const LiveCounters&) {

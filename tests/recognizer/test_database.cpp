@@ -5,8 +5,11 @@
 
 #include <catch2/catch.hpp>
 
+#include "db_test_support.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <random>
@@ -16,21 +19,11 @@ using namespace bisector::recognizer;
 namespace fs = std::filesystem;
 
 namespace {
-std::string fresh_db(const std::string& name) {
-  const fs::path p = fs::path(BISECTOR_TEST_TMP) / name;
-  fs::create_directories(p.parent_path());
-  for (const char* ext : {"", "-wal", "-shm"}) fs::remove(p.string() + ext);
-  return p.string();
-}
+using test::fresh_sqlite;
+using test::fresh_targets;
+std::string fresh_db(const std::string& name) { return fresh_sqlite(name); }
 
-pipeline::FrameFeature feature(float v) {
-  pipeline::FrameFeature f;
-  f.valid = true;
-  f.time = v;
-  for (int r = 0; r < pipeline::kLevelCount; ++r) f.V[r].assign(pipeline::kLevelSizes[r], v);
-  f.pfh.fill(v / 125.0f);
-  return f;
-}
+pipeline::FrameFeature feature(float v) { return test::uniform_feature(v); }
 
 ClipRecord clip(const std::string& label, const std::string& hash, int segment) {
   ClipRecord c;
@@ -57,7 +50,8 @@ int count_clips(Database& db) {
 }  // namespace
 
 TEST_CASE("clips, sessions and thresholds round-trip", "[database]") {
-  const auto path = fresh_db("roundtrip.db");
+ for (const auto& path : fresh_targets("roundtrip")) {
+  INFO(path);
   {
     auto db = Database::open(path);
     REQUIRE(db.ok());
@@ -118,10 +112,12 @@ TEST_CASE("clips, sessions and thresholds round-trip", "[database]") {
   CHECK(info->clips["multi_pfh"]["pick_up"] == 1);
   CHECK(info->sessions_indexed == 1);
   CHECK(*db->integrity_check() == "ok");
+ }
 }
 
 TEST_CASE("interaction log and promotion", "[database]") {
-  const auto path = fresh_db("log.db");
+ for (const auto& path : fresh_targets("log")) {
+  INFO(path);
   auto db = Database::open(path);
   REQUIRE(db.ok());
   LoggedInteraction e;
@@ -151,6 +147,16 @@ TEST_CASE("interaction log and promotion", "[database]") {
   REQUIRE_FALSE(again.ok());
   CHECK(again.error().message.find("already promoted") != std::string::npos);
   CHECK_FALSE(db->promote(999, "hold").ok());
+  // The same key logged again (a retry whose first commit landed) is the same entry.
+  e.key = "retry-key-1";
+  auto first = db->log_interaction(e), second = db->log_interaction(e);
+  REQUIRE(first.ok());
+  REQUIRE(second.ok());
+  CHECK(*first == *second);
+  CHECK(db->list_log()->size() == 2);
+  CHECK(db->list_log()->at(0).key == "retry-key-1");
+  CHECK(db->list_log()->at(1).key.size() == 32);  // made by the database
+ }
 }
 
 TEST_CASE("a file that is not a database is a clear error", "[database]") {
@@ -166,7 +172,8 @@ TEST_CASE("a file that is not a database is a clear error", "[database]") {
 }
 
 TEST_CASE("a killed writer leaves a consistent database; a reader runs meanwhile", "[database]") {
-  const auto path = fresh_db("killed.db");
+ for (const auto& path : fresh_targets("killed")) {
+  INFO(path);
   REQUIRE(Database::open(path).ok());  // create the schema before forking
   const pid_t child = fork();
   REQUIRE(child >= 0);
@@ -209,6 +216,26 @@ TEST_CASE("a killed writer leaves a consistent database; a reader runs meanwhile
   REQUIRE(info.ok());
   CHECK(info->sessions_indexed * 2 == n);
   CHECK(reads > 1);
+ }
+}
+
+TEST_CASE("a server URI: unreachable is a prompt error that never shows the password",
+          "[database]") {
+  CHECK(Database::is_server_target("postgresql://u@h/db"));
+  CHECK(Database::is_server_target("postgres://"));
+  CHECK_FALSE(Database::is_server_target("/data/postgresql.db"));
+  for (const std::string uri : {"postgresql://bisector:hunter2@127.0.0.1:1/x",
+                                "postgresql://bisector@127.0.0.1:1/x?password=hunter2&sslmode=disable"}) {
+    INFO(uri);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto db = Database::open(uri);
+    REQUIRE_FALSE(db.ok());
+    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(15));
+    const std::string msg = db.error().to_string();
+    CHECK(msg.find("hunter2") == std::string::npos);
+    CHECK(msg.find("***") != std::string::npos);  // the URI is named, its password replaced
+    CHECK(msg.find("127.0.0.1") != std::string::npos);
+  }
 }
 
 TEST_CASE("file content hash", "[database]") {

@@ -3,9 +3,9 @@
 // A LogWriter owns a thread that writes submitted interactions into a database (an SQLite
 // file or a PostgreSQL server). submit() never waits for the database. While the database
 // fails (a server restarting, a network gone, a lock held), entries wait in a bounded memory
-// queue; once that is full, they are spilled to a local SQLite file (bisector's own schema, so
-// `bisector db list-log --db SPILL` reads it), and from then on every new entry goes there
-// too until the spill is drained, so order is kept. When the database answers again, the
+// queue; once that is full, the queue and every new entry go to a local SQLite file
+// (bisector's own schema, so `bisector db list-log --db SPILL` reads it) until the spill is
+// drained, so order is kept. When the database answers again, the
 // queue, then the spill, are written. Every entry carries a unique key from its submission on:
 // a write retried after a commit whose answer was lost is recognised, never duplicated.
 //

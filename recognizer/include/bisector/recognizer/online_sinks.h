@@ -6,6 +6,7 @@
 #include <bisector/recognizer/online_pipeline.h>
 
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,10 +21,13 @@ class ConsoleSink : public EventSink {
   void on_event(const InteractionEvent& e) override;
   void on_tick(const Tick& t) override;
   void close(const LiveCounters& c) override;
+  /// More text for the status line (the interaction log's backlog); empty: nothing shown.
+  void add_status(std::function<std::string()> more) { more_ = std::move(more); }
 
  private:
   void clear_status();
   std::FILE* out_;
+  std::function<std::string()> more_;
   bool status_;
   bool status_shown_ = false;
 };
@@ -58,6 +62,8 @@ class DatabaseLogSink : public EventSink {
   /// Ids of the entries written so far.
   std::vector<int64_t> logged() const { return writer_.written_ids(); }
   LogWriterStatus status() const { return writer_.status(); }
+  /// "log: 12 pending (unreachable)" while entries wait; empty when none do.
+  std::string status_text() const;
 
  private:
   std::string source_;
