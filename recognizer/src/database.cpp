@@ -154,7 +154,8 @@ const char* kLogColumns =
     "FROM interaction_log ";
 
 std::string threshold_prefix(const std::string& object) {
-  return object.empty() ? "threshold." : "threshold@" + object + ".";
+  return object.empty() ? std::string(meta_key::kThresholdPrefix)
+                        : meta_key::kObjectThresholdPrefix + object + ".";
 }
 
 }  // namespace
@@ -306,6 +307,10 @@ const std::string& Database::path() const { return impl_->name; }
 int Database::schema_version() const { return impl_->version; }
 bool Database::is_server() const { return impl_->conn->dialect() == Dialect::postgres; }
 std::string Database::engine() const { return is_server() ? "PostgreSQL" : "SQLite"; }
+
+std::string meta_key::thresholds_made_from(const std::string& object) {
+  return object.empty() ? "thresholds.clip_count" : "thresholds." + object + ".clip_count";
+}
 
 bool Database::is_server_target(const std::string& target) { return sql::is_postgres_uri(target); }
 
@@ -611,13 +616,14 @@ Result<DatabaseInfo> Database::info() {
   std::optional<double> index_rate;
   for (const auto& [key, value] : *meta) {
     const double v = std::strtod(value.c_str(), nullptr);
-    if (key.rfind("threshold.", 0) == 0) {
+    if (key.rfind(meta_key::kThresholdPrefix, 0) == 0) {
       out.thresholds[key.substr(10)] = v;
-    } else if (key.rfind("threshold@", 0) == 0 && key.find('.', 10) != std::string::npos) {
+    } else if (key.rfind(meta_key::kObjectThresholdPrefix, 0) == 0 &&
+               key.find('.', 10) != std::string::npos) {
       // "threshold@<object>.<class>": the class is after the last dot (objects have none).
       const size_t dot = key.rfind('.');
       out.object_thresholds[key.substr(10, dot - 10)][key.substr(dot + 1)] = v;
-    } else if (key == "index.feature_rate") {
+    } else if (key == meta_key::kIndexRate) {
       // One rate for the whole database (the indexer refuses to mix them): every method's.
       index_rate = v;
     } else {

@@ -141,7 +141,7 @@ std::vector<std::unique_ptr<FeatureMethod>> make_methods(const IndexOptions& opt
 double effective_rate(const IndexOptions& opts) {
   return opts.rate < 0 ? opts.config.live.feature_rate : opts.rate;
 }
-constexpr const char* kRateKey = "index.feature_rate";
+constexpr const char* kRateKey = meta_key::kIndexRate;
 }  // namespace
 
 Result<std::optional<double>> indexed_rate(Database& db) {

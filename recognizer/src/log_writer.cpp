@@ -17,7 +17,7 @@
 namespace bisector::recognizer {
 
 namespace {
-constexpr const char* kDrainedKey = "spill.drained_through";
+constexpr const char* kDrainedKey = meta_key::kSpillDrainedThrough;
 constexpr size_t kDrainBatch = 64;
 
 using Clock = std::chrono::steady_clock;

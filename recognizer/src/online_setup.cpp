@@ -55,7 +55,7 @@ Result<RecognizerSetup> load_recognizer(const std::string& db_path, const Pipeli
     }
   }
   // Thresholds are stored per template set: all clips, or one object's; with what made them.
-  const std::string made_key = r.object.empty() ? "thresholds.clip_count" : "thresholds." + r.object + ".clip_count";
+  const std::string made_key = meta_key::thresholds_made_from(r.object);
 
   std::map<std::string, double> base;
   if (cfg.recognizer.override_threshold > 0) {

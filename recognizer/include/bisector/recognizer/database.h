@@ -20,6 +20,20 @@ namespace bisector::recognizer {
 
 inline constexpr int kSchemaVersion = 2;
 
+/// The meta table's keys, named once (the database's own schema_version aside).
+namespace meta_key {
+/// Hz at which `bisector index` gave frames to the features (one rate per database).
+inline constexpr const char* kIndexRate = "index.feature_rate";
+/// Per-class threshold "threshold.<class>"; of one object's clips "threshold@<object>.<class>".
+inline constexpr const char* kThresholdPrefix = "threshold.";
+inline constexpr const char* kObjectThresholdPrefix = "threshold@";
+/// How many clips the stored thresholds were made from: "thresholds.clip_count", or
+/// "thresholds.<object>.clip_count" for one object's (recomputed when the count changes).
+std::string thresholds_made_from(const std::string& object);
+/// A LogWriter spill file: the id of the last entry written on (log_writer.h).
+inline constexpr const char* kSpillDrainedThrough = "spill.drained_through";
+}  // namespace meta_key
+
 /// One method's key-frames of a clip.
 struct ClipKeyframes {
   std::string method;
@@ -97,8 +111,8 @@ struct MethodSummary {
   double seconds = 0.0;             ///< summed durations (end - start) of those clips
   std::vector<int> versions;        ///< distinct method versions stored
   std::vector<std::string> params;  ///< distinct parameter strings stored
-  /// Hz at which `bisector index` gave frames to the method (meta
-  /// "index.<method>.feature_rate"; 0 = every frame); empty if not recorded.
+  /// Hz at which `bisector index` gave frames to the method (meta_key::kIndexRate, one rate
+  /// for every method of a database; 0 = every frame); empty if not recorded.
   std::optional<double> feature_rate;
 };
 
