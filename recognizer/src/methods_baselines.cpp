@@ -119,6 +119,8 @@ class BaselineMethod final : public FeatureMethod {
     return 0.0;
   }
 
+  // Sums of Euclidean norms, Euclidean, L1: metrics; RELA-TRANS's squared distance is not.
+  bool distance_is_metric() const override { return kind_ != Kind::rela_trans; }
   double box_lower_bound(const float* q, const float* lo, const float* hi) const override {
     auto gap = [&](int k) -> double {
       return q[k] < lo[k] ? lo[k] - q[k] : (q[k] > hi[k] ? q[k] - hi[k] : 0.0);

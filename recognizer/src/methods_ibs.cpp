@@ -61,6 +61,7 @@ class IbsMethod final : public FeatureMethod {
   double distance(const float* a, const float* b) const override {
     return weighted_l1(dist_w_.data(), a, b);
   }
+  bool distance_is_metric() const override { return true; }  // weighted L1, weights >= 0
   double box_lower_bound(const float* q, const float* lo, const float* hi) const override {
     double s = 0.0;
     for (int k = 0; k < dim_; ++k) {

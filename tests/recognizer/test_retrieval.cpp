@@ -6,28 +6,13 @@
 
 #include <random>
 
+#include "random_sequences.h"
+
 using namespace bisector;
 using namespace bisector::recognizer;
 
 namespace {
-// Clustered random sequences: `clusters` centres, each clip a noisy walk near one centre.
-std::vector<Sequence> clustered(std::mt19937& rng, int count, int dim, int clusters, float spread) {
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  std::normal_distribution<float> g(0.0f, spread);
-  std::vector<std::vector<float>> centres(clusters, std::vector<float>(dim));
-  for (auto& c : centres)
-    for (auto& x : c) x = u(rng);
-  std::vector<Sequence> out;
-  for (int i = 0; i < count; ++i) {
-    const auto& c = centres[i % clusters];
-    const int frames = 2 + static_cast<int>(u(rng) * 7);
-    std::vector<std::vector<float>> f(frames, std::vector<float>(dim));
-    for (auto& fr : f)
-      for (int k = 0; k < dim; ++k) fr[k] = std::max(0.0f, c[k] + g(rng));
-    out.push_back(Sequence::from(f));
-  }
-  return out;
-}
+using test::clustered;
 
 void check_same(const std::vector<Neighbor>& a, const std::vector<Neighbor>& b) {
   REQUIRE(a.size() == b.size());
@@ -105,4 +90,87 @@ TEST_CASE("single-frame retrieval ranks clips by their nearest key-frame", "[ret
   CHECK(r[1].distance == Approx(0.5 * m->dim()));
   CHECK(r[2].index == 2);
   CHECK(frame_retrieval(*m, q.data(), db, 2).size() == 2);
+}
+
+namespace {
+// A database with ties: clustered clips (1-frame ones among them), each fifth repeated at once.
+std::vector<Sequence> with_duplicates(std::mt19937& rng, int count, int dim) {
+  auto base = clustered(rng, count, dim, 5, 0.05f, 1);
+  std::vector<Sequence> db;
+  for (size_t i = 0; i < base.size(); ++i) {
+    db.push_back(base[i]);
+    if (i % 5 == 0) db.push_back(base[i]), db.push_back(base[i]);
+  }
+  return db;
+}
+
+void check_accounted(const SearchStats& st, size_t candidates) {
+  CHECK(st.candidates == candidates);
+  CHECK(st.pruned_index + st.pruned_first_last + st.pruned_box + st.dtw_started == candidates);
+}
+}  // namespace
+
+TEST_CASE("the store and the coarse index give the brute-force answer, ties and skip included",
+          "[retrieval]") {
+  std::mt19937 rng(29);
+  for (const auto& name : method_names()) {
+    const auto m = make_method(name, PipelineConfig{});
+    if (!m->distance_is_metric()) continue;
+    INFO(name);
+    const auto db = with_duplicates(rng, 240, m->dim());
+    const ClipStore store = ClipStore::from(db, m->dim());
+    ClipIndexOptions io;
+    io.top_clusters = 4, io.leaf_size = 15;
+    const ClipIndex index(*m, store, io);
+    REQUIRE(index.clusters().size() > 8);
+    auto queries = clustered(rng, 6, m->dim(), 5, 0.05f, 1);
+    queries.push_back(db[0]);   // equal to three entries
+    queries.push_back(db[17]);  // equal to one
+    for (size_t qi = 0; qi < queries.size(); ++qi)
+      for (int k : {1, 2, 5, 20, 400})
+        for (double w : {0.0, 0.3})
+          for (size_t skip : {static_cast<size_t>(-1), size_t{0}, size_t{1}, size_t{17}}) {
+            INFO("query " << qi << " k " << k << " window " << w << " skip " << skip);
+            const auto& q = queries[qi];
+            const auto brute = knn_brute_force(*m, q, db, k, w, nullptr, skip);
+            check_same(brute, knn_brute_force(*m, q, store, k, w, nullptr, skip));
+            SearchStats plain, fast;
+            check_same(brute, knn_pruned(*m, q, store, k, w, &plain, skip));
+            check_same(brute, knn_pruned(*m, q, store, k, w, &fast, skip, &index));
+            const size_t candidates = db.size() - (skip < db.size() ? 1 : 0);
+            check_accounted(plain, candidates);
+            check_accounted(fast, candidates);
+            CHECK(plain.pruned_index == 0);
+            for (const auto& n : brute) CHECK(n.index != skip);
+          }
+  }
+}
+
+TEST_CASE("the coarse index leaves few DTWs and few frame distances on clustered data",
+          "[retrieval]") {
+  std::mt19937 rng(31);
+  const auto m = make_method("multi_pfh", PipelineConfig{});
+  auto db = clustered(rng, 20001, m->dim(), 200, 0.03f);
+  const Sequence q = db.back();
+  db.pop_back();
+  const ClipStore store = ClipStore::from(db, m->dim());
+  ClipIndexOptions io;
+  io.leaf_size = 20;  // about five centres per natural cluster
+  const ClipIndex index(*m, store, io);
+  SearchStats plain, fast;
+  check_same(knn_pruned(*m, q, store, 10, 0.0, &plain), knn_pruned(*m, q, store, 10, 0.0, &fast, -1, &index));
+  INFO("index pruned " << fast.pruned_index << ", DTWs " << fast.dtw_started << " (without: "
+                        << plain.dtw_started << ")");
+  CHECK(fast.pruned_index * 10 > fast.candidates * 9);  // >= 90% of clips need no distance
+  CHECK(fast.dtw_started * 100 < fast.candidates);
+}
+
+TEST_CASE("knn_pruned refuses an index of another store", "[retrieval]") {
+  std::mt19937 rng(37);
+  const auto m = make_method("multi_pfh", PipelineConfig{});
+  const auto db = clustered(rng, 50, m->dim(), 5, 0.05f);
+  const ClipStore store = ClipStore::from(db, m->dim());
+  const ClipIndex index(*m, store);
+  const ClipStore other = ClipStore::from({db.begin(), db.begin() + 10}, m->dim());
+  CHECK_THROWS_AS(knn_pruned(*m, db[0], other, 3, 0.0, nullptr, -1, &index), BisectorError);
 }

@@ -50,6 +50,9 @@ class FeatureMethod {
                               const pipeline::FrameFeature* ibs) const = 0;
   /// Frame distance (the DTW cost) between two state vectors of dim() floats.
   virtual double distance(const float* a, const float* b) const = 0;
+  /// True if distance() is a metric (the triangle inequality holds), which the coarse
+  /// clip index (clip_index.h) relies on.
+  virtual bool distance_is_metric() const { return false; }
   /// A lower bound of distance(q, x) over every x inside the axis-aligned box [lo, hi].
   virtual double box_lower_bound(const float* q, const float* lo, const float* hi) const = 0;
   /// The distance key-frame selection uses, and how its threshold is read.

@@ -1,8 +1,11 @@
 // Retrieval over clips of one method: DTW between key-frame sequences, k nearest clips by
 // brute force or with lower-bound pruning (same answer, far fewer DTWs), and single-frame
-// retrieval (§5.3: per clip its most similar key-frame, ranked).
+// retrieval (§5.3: per clip its most similar key-frame, ranked). Candidates are a vector of
+// Sequence or, at scale, a ClipStore (contiguous) with an optional ClipIndex.
 #pragma once
 
+#include <bisector/recognizer/clip_index.h>
+#include <bisector/recognizer/clip_store.h>
 #include <bisector/recognizer/dtw.h>
 #include <bisector/recognizer/methods.h>
 
@@ -20,6 +23,7 @@ struct Sequence {
   std::vector<float> lo, hi;
 
   const float* frame(int i) const { return data.data() + static_cast<size_t>(i) * dim; }
+  SequenceView view() const { return {frames, dim, data.data(), lo.data(), hi.data()}; }
   /// Builds from state vectors of equal length (throws BisectorError if they differ).
   static Sequence from(const std::vector<std::vector<float>>& frames);
   void recompute_box();
@@ -30,8 +34,14 @@ KeyframeResult select_method_keyframes(const FeatureMethod& method,
                                        const std::vector<MethodFrame>& frames);
 
 /// DTW distance (dtw.h convention) of two sequences under `method`'s frame distance.
-double sequence_distance(const FeatureMethod& method, const Sequence& a, const Sequence& b,
-                         double window_fraction = 0.0, double abandon_above = kDtwInfinity);
+double sequence_distance(const FeatureMethod& method, const SequenceView& a,
+                         const SequenceView& b, double window_fraction = 0.0,
+                         double abandon_above = kDtwInfinity);
+inline double sequence_distance(const FeatureMethod& method, const Sequence& a, const Sequence& b,
+                                double window_fraction = 0.0,
+                                double abandon_above = kDtwInfinity) {
+  return sequence_distance(method, a.view(), b.view(), window_fraction, abandon_above);
+}
 
 struct Neighbor {
   size_t index = 0;  ///< into the candidate list
@@ -41,6 +51,7 @@ struct Neighbor {
 /// What a search did (the pruning benchmark reports these).
 struct SearchStats {
   size_t candidates = 0;
+  size_t pruned_index = 0;       ///< skipped on the coarse index's bound (clip_index.h)
   size_t pruned_first_last = 0;  ///< skipped on the first/last-frame bound
   size_t pruned_box = 0;         ///< skipped on the bounding-box bound
   size_t dtw_started = 0;        ///< DTWs run (each is one "full DTW evaluation" begun)
@@ -63,6 +74,23 @@ std::vector<Neighbor> knn_pruned(const FeatureMethod& method, const Sequence& qu
                                  const std::vector<Sequence>& candidates, int k,
                                  double window_fraction = 0.0, SearchStats* stats = nullptr,
                                  size_t skip = static_cast<size_t>(-1));
+
+/// knn_brute_force over a store (the same distances and result as over its clips as Sequences).
+std::vector<Neighbor> knn_brute_force(const FeatureMethod& method, const Sequence& query,
+                                      const ClipStore& candidates, int k,
+                                      double window_fraction = 0.0, SearchStats* stats = nullptr,
+                                      size_t skip = static_cast<size_t>(-1));
+
+/// knn_pruned over a store: the same result as knn_brute_force, exactly. Without `index` the
+/// cascade above; with one (built over this store under this method: else BisectorError) the
+/// index's clusters are visited in ascending order of their bound (stop once it exceeds the
+/// k-th best), each member first on its own index bound (no frame distance), then the members
+/// left through the cascade above.
+std::vector<Neighbor> knn_pruned(const FeatureMethod& method, const Sequence& query,
+                                 const ClipStore& candidates, int k, double window_fraction = 0.0,
+                                 SearchStats* stats = nullptr,
+                                 size_t skip = static_cast<size_t>(-1),
+                                 const ClipIndex* index = nullptr);
 
 struct FrameMatch {
   size_t index = 0;  ///< candidate clip
