@@ -68,6 +68,17 @@ std::vector<Neighbor> brute_force(const FeatureMethod& method, const SequenceVie
   return all;
 }
 
+// The box bound of DTW(q, s) from its first/last bound `first_last` (normalised): a path
+// visits a cell in every row, and (the distance being symmetric) in every column, so either
+// sum of the distances of the rows' (columns') key-frames to the other side's box adds to it.
+double box_bound(const FeatureMethod& method, const SequenceView& q, const SequenceView& s,
+                 double first_last) {
+  double rows = 0.0, cols = 0.0;
+  for (int i = 1; i + 1 < q.frames; ++i) rows += method.box_lower_bound(q.frame(i), s.lo, s.hi);
+  for (int j = 1; j + 1 < s.frames; ++j) cols += method.box_lower_bound(s.frame(j), q.lo, q.hi);
+  return first_last + std::max(rows, cols) / (q.frames + s.frames);
+}
+
 // The cascade over the candidates `ids` (neither skipped nor empty): the first/last bound of
 // each, visited in ascending order of it (stop once it exceeds the k-th best), then the
 // bounding-box bound, then DTW abandoned against the k-th best so far. `order` is scratch.
@@ -92,14 +103,9 @@ void cascade(const FeatureMethod& method, const SequenceView& q, const std::vect
       break;
     }
     const SequenceView s = clip(c);
-    if (n > 2 && best.kth() < kDtwInfinity) {
-      const double lb = dtw_lower_bound(
-          n, s.frames, [&](int i, int j) { return method.distance(q.frame(i), s.frame(j)); },
-          [&](int i) { return method.box_lower_bound(q.frame(i), s.lo, s.hi); });
-      if (exceeds(lb, best.kth())) {
-        ++st.pruned_box;
-        continue;
-      }
+    if (best.kth() < kDtwInfinity && exceeds(box_bound(method, q, s, order[o].first), best.kth())) {
+      ++st.pruned_box;
+      continue;
     }
     ++st.dtw_started;
     // Abandoned only above the slack too: a tie with the k-th best must finish to be ranked.
@@ -114,6 +120,15 @@ void cascade(const FeatureMethod& method, const SequenceView& q, const std::vect
 
 bool searchable(const FeatureMethod& method, const Sequence& query, int k) {
   return k > 0 && query.frames > 0 && query.dim == method.dim();
+}
+
+// The query as the cascade reads it, with its box computed here (into `box`, 2 dim floats)
+// rather than trusted from the caller.
+SequenceView boxed(const Sequence& query, std::vector<float>& box) {
+  box.resize(2 * static_cast<size_t>(query.dim));
+  SequenceView q{query.frames, query.dim, query.data.data(), box.data(), box.data() + query.dim};
+  frame_box(q.data, q.frames, q.dim, box.data(), box.data() + q.dim);
+  return q;
 }
 
 // The cascade over every candidate of a list or store (no index).
@@ -134,7 +149,8 @@ std::vector<Neighbor> pruned(const FeatureMethod& method, const Sequence& query,
     }
     std::vector<std::pair<double, size_t>> order;
     order.reserve(ids.size());
-    cascade(method, query.view(), ids, clip, window_fraction, best, st, order);
+    std::vector<float> box;
+    cascade(method, boxed(query, box), ids, clip, window_fraction, best, st, order);
   }
   if (stats) stats->add(st);
   return best.ascending();
@@ -151,7 +167,8 @@ std::vector<Neighbor> indexed(const FeatureMethod& method, const Sequence& query
   TopK best(k);
   if (searchable(method, query, k)) {
     st.candidates = store.size() - (skip < store.size() ? 1 : 0);
-    const SequenceView q = query.view();
+    std::vector<float> box;
+    const SequenceView q = boxed(query, box);
     const int n = q.frames;
     const auto& clusters = index.clusters();
     // (bound, FL to the centre, cluster): among clusters of equal bound (often 0, near the

@@ -174,3 +174,18 @@ TEST_CASE("knn_pruned refuses an index of another store", "[retrieval]") {
   const ClipStore other = ClipStore::from({db.begin(), db.begin() + 10}, m->dim());
   CHECK_THROWS_AS(knn_pruned(*m, db[0], other, 3, 0.0, nullptr, -1, &index), BisectorError);
 }
+
+TEST_CASE("every method's frame distance is symmetric (the bounds rely on it)", "[retrieval]") {
+  std::mt19937 rng(53);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (const auto& name : method_names()) {
+    const auto m = make_method(name, PipelineConfig{});
+    INFO(name);
+    for (int t = 0; t < 20; ++t) {
+      std::vector<float> a(m->dim()), b(m->dim());
+      for (auto& x : a) x = u(rng);
+      for (auto& x : b) x = u(rng);
+      CHECK(m->distance(a.data(), b.data()) == m->distance(b.data(), a.data()));
+    }
+  }
+}

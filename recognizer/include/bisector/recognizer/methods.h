@@ -48,7 +48,8 @@ class FeatureMethod {
   /// The frame's state vector. `ibs` must be given when uses_ibs() (may be null otherwise).
   virtual MethodFrame compute(const RigFrame& frame, const RigConfig& rig,
                               const pipeline::FrameFeature* ibs) const = 0;
-  /// Frame distance (the DTW cost) between two state vectors of dim() floats.
+  /// Frame distance (the DTW cost) between two state vectors of dim() floats; symmetric
+  /// (the k-NN bounds rely on it).
   virtual double distance(const float* a, const float* b) const = 0;
   /// True if distance() is a metric (the triangle inequality holds), which the coarse
   /// clip index (clip_index.h) relies on.

@@ -68,8 +68,9 @@ std::vector<Neighbor> knn_brute_force(const FeatureMethod& method, const Sequenc
 
 /// Same result as knn_brute_force (exactly, ties included), computed with a cascade: the
 /// first/last-frame bound for every candidate, candidates visited in ascending order of it
-/// (stop once it exceeds the k-th best), then the bounding-box bound, then DTW abandoned
-/// against the k-th best so far.
+/// (stop once it exceeds the k-th best), then the bounding-box bound (the query's key-frames
+/// against the clip's box, or the clip's against the query's box: the larger), then DTW
+/// abandoned against the k-th best so far.
 std::vector<Neighbor> knn_pruned(const FeatureMethod& method, const Sequence& query,
                                  const std::vector<Sequence>& candidates, int k,
                                  double window_fraction = 0.0, SearchStats* stats = nullptr,
