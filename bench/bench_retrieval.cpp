@@ -412,8 +412,8 @@ int main(int argc, char** argv) {
       unchecked |= compared == 0;
       std::printf(
           "               %-15s %.2f ms per query (%.1fx faster), %.0f full DTWs (%.1fx "
-          "fewer), %.1f%% of clips skipped on the index bound; answers identical to brute "
-          "force on %zu of %zu queries compared\n",
+          "fewer), %.1f%% of clips skipped on the index bound; the answer identical to brute "
+          "force's in %zu of %zu comparisons\n",
           kModeNames[mode], p.seconds_per_query * 1e3, b.seconds_per_query / p.seconds_per_query,
           p.dtw_per_query, b.dtw_per_query / std::max(1.0, p.dtw_per_query),
           100.0 * p.index_pruned, g_differs ? size_t{0} : compared, compared);

@@ -68,15 +68,18 @@ std::vector<Neighbor> brute_force(const FeatureMethod& method, const SequenceVie
   return all;
 }
 
-// The box bound of DTW(q, s) from its first/last bound `first_last` (normalised): a path
-// visits a cell in every row, and (the distance being symmetric) in every column, so either
-// sum of the distances of the rows' (columns') key-frames to the other side's box adds to it.
-double box_bound(const FeatureMethod& method, const SequenceView& q, const SequenceView& s,
-                 double first_last) {
+// Whether the box bound of DTW(q, s) exceeds `kth`, from its first/last bound `first_last`
+// (normalised): a path visits a cell in every row, and (the distance being symmetric) in
+// every column, so the sum of the distances of the rows' (columns') key-frames to the other
+// side's box adds to it. The columns are summed only if the rows did not suffice.
+bool box_bound_exceeds(const FeatureMethod& method, const SequenceView& q, const SequenceView& s,
+                       double first_last, double kth) {
+  const int divisor = q.frames + s.frames;
   double rows = 0.0, cols = 0.0;
   for (int i = 1; i + 1 < q.frames; ++i) rows += method.box_lower_bound(q.frame(i), s.lo, s.hi);
+  if (exceeds(first_last + rows / divisor, kth)) return true;
   for (int j = 1; j + 1 < s.frames; ++j) cols += method.box_lower_bound(s.frame(j), q.lo, q.hi);
-  return first_last + std::max(rows, cols) / (q.frames + s.frames);
+  return exceeds(first_last + cols / divisor, kth);
 }
 
 // The cascade over the candidates `ids` (neither skipped nor empty): the first/last bound of
@@ -103,7 +106,8 @@ void cascade(const FeatureMethod& method, const SequenceView& q, const std::vect
       break;
     }
     const SequenceView s = clip(c);
-    if (best.kth() < kDtwInfinity && exceeds(box_bound(method, q, s, order[o].first), best.kth())) {
+    if (best.kth() < kDtwInfinity &&
+        box_bound_exceeds(method, q, s, order[o].first, best.kth())) {
       ++st.pruned_box;
       continue;
     }
