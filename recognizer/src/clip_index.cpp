@@ -18,8 +18,10 @@ double first_last_distance(const FeatureMethod& method, const SequenceView& a,
 }
 
 double index_lower_bound(double fl_query_centre, double radius, int n, int max_frames) {
-  // The FL values carry a relative rounding error of about dim * 2^-53; the margin is far above.
-  const double gap = fl_query_centre - radius - 1e-12 * (fl_query_centre + radius);
+  // The triangle inequality holds for the exact distances; the computed ones differ by up to
+  // 2^-24 relatively (the methods subtract in float), so FL(q, x) >= FL(q, c) (1 - 2^-23) - r
+  // for the computed values: the margin is 8 times that.
+  const double gap = fl_query_centre - radius - 1e-6 * (fl_query_centre + radius);
   if (!(gap > 0.0)) return 0.0;
   const double lb = gap / (n + max_frames);
   return n == 1 ? lb / 2.0 : lb;

@@ -67,7 +67,8 @@ double first_last_distance(const FeatureMethod& method, const SequenceView& a,
 
 /// A lower bound of the DTW distance (dtw.h convention) of a query of `n` frames and a clip of
 /// at most `max_frames` frames, from FL(q, c) and an upper bound `radius` of FL(c, x): the
-/// triangle inequality, less a margin for rounding, over the largest divisor (halved when a
+/// triangle inequality, less a margin for rounding (1e-6 of FL(q, c) + radius: the frame
+/// distances subtract in float), over the largest divisor (halved when a
 /// 1 x 1 DTW is possible, whose first and last cells coincide). 0 when nothing is known.
 double index_lower_bound(double fl_query_centre, double radius, int n, int max_frames);
 
