@@ -120,8 +120,7 @@ Sequence to_sequence(const std::vector<pipeline::FrameFeature>& kf) {
 }
 
 template <typename Rng>
-std::vector<pipeline::FrameFeature> grown(const std::vector<pipeline::FrameFeature>& b,
-                                          Rng& rng) {
+std::vector<pipeline::FrameFeature> grown(const std::vector<pipeline::FrameFeature>& b, Rng& rng) {
   std::vector<pipeline::FrameFeature> s;
   std::uniform_int_distribution<int> pick(0, 9);
   for (const auto& f : b) {
@@ -415,8 +414,8 @@ int main(int argc, char** argv) {
           "fewer), %.1f%% of clips skipped on the index bound; the answer identical to brute "
           "force's in %zu of %zu comparisons\n",
           kModeNames[mode], p.seconds_per_query * 1e3, b.seconds_per_query / p.seconds_per_query,
-          p.dtw_per_query, b.dtw_per_query / std::max(1.0, p.dtw_per_query),
-          100.0 * p.index_pruned, g_differs ? size_t{0} : compared, compared);
+          p.dtw_per_query, b.dtw_per_query / std::max(1.0, p.dtw_per_query), 100.0 * p.index_pruned,
+          g_differs ? size_t{0} : compared, compared);
     }
   }
   for (size_t n : {size_t{100000}, size_t{1000000}}) {

@@ -121,9 +121,8 @@ ClipIndex::ClipIndex(const FeatureMethod& method, const ClipStore& store,
     if (store.frames(i) > 0) ids.push_back(static_cast<uint32_t>(i));
   if (ids.empty()) return;
   std::mt19937 rng(opts.seed);
-  const auto top = farthest_first(method, store, ids,
-                                  static_cast<size_t>(std::max(1, opts.top_clusters)), rng,
-                                  opts.threads);
+  const auto top = farthest_first(
+      method, store, ids, static_cast<size_t>(std::max(1, opts.top_clusters)), rng, opts.threads);
   const auto top_groups = group(ids, top.nearest, top.clips.size());
   members_.reserve(ids.size());
   radii_.reserve(ids.size());

@@ -106,8 +106,7 @@ void cascade(const FeatureMethod& method, const SequenceView& q, const std::vect
       break;
     }
     const SequenceView s = clip(c);
-    if (best.kth() < kDtwInfinity &&
-        box_bound_exceeds(method, q, s, order[o].first, best.kth())) {
+    if (best.kth() < kDtwInfinity && box_bound_exceeds(method, q, s, order[o].first, best.kth())) {
       ++st.pruned_box;
       continue;
     }
@@ -260,8 +259,8 @@ KeyframeResult select_method_keyframes(const FeatureMethod& method,
       method.keyframe_threshold(), method.keyframe_mode());
 }
 
-double sequence_distance(const FeatureMethod& method, const SequenceView& a,
-                         const SequenceView& b, double window_fraction, double abandon_above) {
+double sequence_distance(const FeatureMethod& method, const SequenceView& a, const SequenceView& b,
+                         double window_fraction, double abandon_above) {
   if (a.frames == 0 || b.frames == 0 || a.dim != method.dim() || b.dim != method.dim())
     return kDtwInfinity;
   const int radius = sakoe_chiba_radius(a.frames, b.frames, window_fraction);

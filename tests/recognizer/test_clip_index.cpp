@@ -27,12 +27,11 @@ TEST_CASE("the index bound never exceeds the DTW distance", "[clip_index]") {
         const auto& q = seqs[a];
         const auto& x = seqs[b];
         const auto& c = seqs[(a * 13 + b * 5 + 1) % seqs.size()];  // some centre
-        const double dtw_ref = dtw_reference(q.frames, x.frames, [&](int i, int j) {
-          return m->distance(q.frame(i), x.frame(j));
-        });
-        const double lb = index_lower_bound(first_last_distance(*m, q.view(), c.view()),
-                                            first_last_distance(*m, c.view(), x.view()),
-                                            q.frames, x.frames);
+        const double dtw_ref = dtw_reference(
+            q.frames, x.frames, [&](int i, int j) { return m->distance(q.frame(i), x.frame(j)); });
+        const double lb =
+            index_lower_bound(first_last_distance(*m, q.view(), c.view()),
+                              first_last_distance(*m, c.view(), x.view()), q.frames, x.frames);
         INFO(a << " " << b << " frames " << q.frames << " x " << x.frames);
         CHECK(lb <= dtw_ref);
         positive += lb > 0.0;

@@ -158,9 +158,10 @@ TEST_CASE("the coarse index leaves few DTWs and few frame distances on clustered
   io.leaf_size = 20;  // about five centres per natural cluster
   const ClipIndex index(*m, store, io);
   SearchStats plain, fast;
-  check_same(knn_pruned(*m, q, store, 10, 0.0, &plain), knn_pruned(*m, q, store, 10, 0.0, &fast, -1, &index));
-  INFO("index pruned " << fast.pruned_index << ", DTWs " << fast.dtw_started << " (without: "
-                        << plain.dtw_started << ")");
+  check_same(knn_pruned(*m, q, store, 10, 0.0, &plain),
+             knn_pruned(*m, q, store, 10, 0.0, &fast, -1, &index));
+  INFO("index pruned " << fast.pruned_index << ", DTWs " << fast.dtw_started
+                       << " (without: " << plain.dtw_started << ")");
   CHECK(fast.pruned_index * 10 > fast.candidates * 9);  // >= 90% of clips need no distance
   CHECK(fast.dtw_started * 100 < fast.candidates);
 }

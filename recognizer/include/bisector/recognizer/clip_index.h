@@ -21,19 +21,19 @@ namespace bisector::recognizer {
 class FeatureMethod;
 
 struct ClipIndexOptions {
-  int top_clusters = 16;   ///< first level: centres among all clips (farthest-first)
-  int leaf_size = 1000;    ///< second level: about this many clips per leaf cluster on average
-  uint32_t seed = 1;       ///< the first centre drawn (the build is deterministic)
-  int threads = 1;         ///< threads for the build
+  int top_clusters = 16;  ///< first level: centres among all clips (farthest-first)
+  int leaf_size = 1000;   ///< second level: about this many clips per leaf cluster on average
+  uint32_t seed = 1;      ///< the first centre drawn (the build is deterministic)
+  int threads = 1;        ///< threads for the build
 };
 
 class ClipIndex {
  public:
   struct Cluster {
-    uint32_t centre = 0;      ///< the clip whose (first, last) pair is the centre
+    uint32_t centre = 0;          ///< the clip whose (first, last) pair is the centre
     uint32_t begin = 0, end = 0;  ///< its members: members()[begin, end)
-    float radius = 0;         ///< the largest FL(centre, member), rounded up
-    int max_frames = 0;       ///< the most key-frames of a member
+    float radius = 0;             ///< the largest FL(centre, member), rounded up
+    int max_frames = 0;           ///< the most key-frames of a member
   };
 
   ClipIndex() = default;

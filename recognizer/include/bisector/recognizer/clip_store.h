@@ -56,9 +56,9 @@ class ClipStore {
 
  private:
   int dim_ = 0;
-  std::vector<float> data_;            ///< every clip's frames, clip after clip
-  std::vector<float> box_;             ///< per clip: lo (dim floats), then hi (dim floats)
-  std::vector<uint64_t> offsets_{0};   ///< clip i holds frames [offsets_[i], offsets_[i+1])
+  std::vector<float> data_;           ///< every clip's frames, clip after clip
+  std::vector<float> box_;            ///< per clip: lo (dim floats), then hi (dim floats)
+  std::vector<uint64_t> offsets_{0};  ///< clip i holds frames [offsets_[i], offsets_[i+1])
 };
 
 }  // namespace bisector::recognizer

@@ -34,12 +34,10 @@ KeyframeResult select_method_keyframes(const FeatureMethod& method,
                                        const std::vector<MethodFrame>& frames);
 
 /// DTW distance (dtw.h convention) of two sequences under `method`'s frame distance.
-double sequence_distance(const FeatureMethod& method, const SequenceView& a,
-                         const SequenceView& b, double window_fraction = 0.0,
-                         double abandon_above = kDtwInfinity);
+double sequence_distance(const FeatureMethod& method, const SequenceView& a, const SequenceView& b,
+                         double window_fraction = 0.0, double abandon_above = kDtwInfinity);
 inline double sequence_distance(const FeatureMethod& method, const Sequence& a, const Sequence& b,
-                                double window_fraction = 0.0,
-                                double abandon_above = kDtwInfinity) {
+                                double window_fraction = 0.0, double abandon_above = kDtwInfinity) {
   return sequence_distance(method, a.view(), b.view(), window_fraction, abandon_above);
 }
 
