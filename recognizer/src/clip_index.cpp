@@ -129,8 +129,8 @@ ClipIndex::ClipIndex(const FeatureMethod& method, const ClipStore& store,
   member_frames_.reserve(ids.size());
   for (const auto& g : top_groups) {
     if (g.empty()) continue;
-    const size_t leaves =
-        std::max<size_t>(1, (g.size() + opts.leaf_size / 2) / std::max(1, opts.leaf_size));
+    const auto leaf_size = static_cast<size_t>(std::max(1, opts.leaf_size));
+    const size_t leaves = std::max<size_t>(1, (g.size() + leaf_size / 2) / leaf_size);
     const auto leaf = farthest_first(method, store, g, leaves, rng, opts.threads);
     const auto& centres = leaf.clips;
     const auto& nearest = leaf.nearest;
