@@ -68,6 +68,8 @@ void run_promote(const std::string& path, int64_t id, const std::string& label) 
 
 }  // namespace
 
+void register_db_merge(CLI::App& db);  // cmd_db_merge.cpp
+
 void register_db(CLI::App& app) {
   auto path = std::make_shared<std::string>("interactions.db");
   auto* cmd = app.add_subcommand("db", "Inspect an interaction database and curate its log");
@@ -97,6 +99,7 @@ void register_db(CLI::App& app) {
       ->required();
   promote->add_option("--db", *path, "The database file")->capture_default_str();
   promote->callback([path, id, label] { run_promote(*path, *id, *label); });
+  register_db_merge(*cmd);
 }
 
 }  // namespace bisector::apps

@@ -1,6 +1,7 @@
 // `bisector index DIR|FILES... -o interactions.db`: every labelled segment of every session
 // becomes a clip with key-frames for each feature method; all cores; resumable.
 #include <bisector/recognizer/indexer.h>
+#include <bisector/recognizer/shard.h>
 
 #include <unistd.h>
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "commands.h"
@@ -23,6 +25,7 @@ struct IndexArgs {
   double rate = -1.0;
   std::string config;
   bool reindex = false;
+  std::string shard;
 };
 
 std::vector<std::string> session_files(const std::vector<std::string>& inputs) {
@@ -58,10 +61,23 @@ void run_index(const IndexArgs& a) {
   } else {
     opts.config = default_pipeline_config();
   }
-  const auto files = session_files(a.inputs);
+  std::optional<recognizer::ShardSpec> shard;
+  if (!a.shard.empty()) {
+    auto s = recognizer::parse_shard(a.shard);
+    if (!s) throw BisectorError(s.error());
+    shard = *s;
+  }
+  auto files = session_files(a.inputs);
   if (files.empty()) throw BisectorError("no session files to index");
+  if (shard) {
+    const size_t all = files.size();
+    files = recognizer::select_shard(files, *shard);
+    std::fprintf(stderr, "part %s: %zu of %zu sessions\n", a.shard.c_str(), files.size(), all);
+  }
   auto db = recognizer::Database::open(a.output);
   if (!db.ok()) throw BisectorError(db.error());
+  if (shard)
+    if (auto st = recognizer::record_shard(*db, *shard); !st) throw BisectorError(st.error());
   const bool tty = isatty(fileno(stderr));
   const auto t0 = std::chrono::steady_clock::now();
   auto progress = [&](const recognizer::IndexProgress& p) {
@@ -122,6 +138,12 @@ void register_index(CLI::App& app) {
   cmd->add_option("--config", a->config,
                   "Pipeline config TOML (default: config/pipeline/default.toml)");
   cmd->add_flag("--reindex", a->reindex, "Recompute sessions that are already in the database");
+  cmd->add_option("--shard", a->shard,
+                  "I/N: index only part I (0..N-1, like sbatch --array=0-(N-1) and "
+                  "SLURM_ARRAY_TASK_ID) of N parts of the sessions, into a database of its own; "
+                  "`bisector db merge` joins the N parts. A session's part follows from its "
+                  "content hash: it does not change when sessions are added. An empty part is "
+                  "still a valid database (docs/cluster.md)");
   cmd->callback([a] { run_index(*a); });
 }
 

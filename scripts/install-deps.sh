@@ -9,7 +9,10 @@ PKGS=(
   libassimp-dev libnanoflann-dev libcairo2-dev libbenchmark-dev
   umockdev libumockdev-dev can-utils clang libclang-rt-14-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib dpkg-dev file
+  slurm-wlm munge
 )
+# slurm-wlm and munge: the cluster test (tests/cluster/run.sh) runs its own single-node Slurm;
+# their packaged services are not needed (the test starts and stops its daemons itself).
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -7,7 +7,9 @@
 #     seeds; this one gates (BISECTOR_CI_FUZZ=0 skips it);
 #  3. the normal build (build/) runs every test (the Catch2 tests and, as the ctest
 #     python/pytest, the Python module's pytest suite), then the package test
-#     (tests/package/run.sh: Debian packages, installed binary, consumer program); this one gates.
+#     (tests/package/run.sh: Debian packages, installed binary, consumer program), then the
+#     cluster test (tests/cluster/run.sh: a sharded index on a single-node Slurm of its own,
+#     merged and compared with one machine's; skipped without Slurm or root); this one gates.
 # Usage: scripts/test.sh [--quick]   (quick: normal build only)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -46,3 +48,5 @@ bash "$root/scripts/build.sh" "$root/build" -DBISECTOR_BENCH=OFF
 ctest --test-dir "$root/build" -j "$jobs" --output-on-failure --timeout 600
 echo "== package test (tests/package/run.sh) =="
 bash "$root/tests/package/run.sh" "$root/build"
+echo "== cluster test (tests/cluster/run.sh) =="
+bash "$root/tests/cluster/run.sh" "$root/build"
