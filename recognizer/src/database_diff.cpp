@@ -42,7 +42,8 @@ class Diff {
 };
 
 void compare_clip(Diff& d, const ClipRecord& a, const ClipRecord& b) {
-  const std::string what = fmt::format("clip {} ({}, {} segment {})", a.id, a.label, a.session_path, a.segment);
+  const std::string what =
+      fmt::format("clip {} ({}, {} segment {})", a.id, a.label, a.session_path, a.segment);
   d.field(what, "id", a.id, b.id);
   d.field(what, "label", a.label, b.label);
   d.field(what, "object", a.object, b.object);
@@ -85,8 +86,8 @@ void compare_log(Diff& d, const LoggedInteraction& a, const LoggedInteraction& b
 }
 
 template <typename K, typename V, typename F>
-void compare_maps(Diff& d, const std::string& kind, const std::map<K, V>& a, const std::map<K, V>& b,
-                  const std::string& an, const std::string& bn, F&& both) {
+void compare_maps(Diff& d, const std::string& kind, const std::map<K, V>& a,
+                  const std::map<K, V>& b, const std::string& an, const std::string& bn, F&& both) {
   for (const auto& [k, v] : a) {
     auto it = b.find(k);
     if (it == b.end())
@@ -109,11 +110,12 @@ Result<std::vector<std::string>> database_differences(Database& a, Database& b, 
   std::map<std::string, SessionRecord> ma, mb;
   for (auto& s : *sa) ma["session " + s.hash + " (" + s.path + ")"] = s;
   for (auto& s : *sb) mb["session " + s.hash + " (" + s.path + ")"] = s;
-  compare_maps(d, "", ma, mb, a.path(), b.path(), [&](const std::string& k, const auto& x, const auto& y) {
-    d.field(k, "status", x.status, y.status);
-    d.field(k, "error", x.error, y.error);
-    d.field(k, "clips", x.clips, y.clips);
-  });
+  compare_maps(d, "", ma, mb, a.path(), b.path(),
+               [&](const std::string& k, const auto& x, const auto& y) {
+                 d.field(k, "status", x.status, y.status);
+                 d.field(k, "error", x.error, y.error);
+                 d.field(k, "clips", x.clips, y.clips);
+               });
 
   auto ca = a.all_clip_records();
   if (!ca) return ca.error();
@@ -127,16 +129,18 @@ Result<std::vector<std::string>> database_differences(Database& a, Database& b, 
   if (!xa) return xa.error();
   auto xb = b.all_meta();
   if (!xb) return xb.error();
-  compare_maps(d, "meta ", *xa, *xb, a.path(), b.path(), [&](const std::string& k, const auto& x, const auto& y) {
-    d.field("meta " + k, "value", x, y);
-  });
+  compare_maps(d, "meta ", *xa, *xb, a.path(), b.path(),
+               [&](const std::string& k, const auto& x, const auto& y) {
+                 d.field("meta " + k, "value", x, y);
+               });
 
   auto la = a.list_log();
   if (!la) return la.error();
   auto lb = b.list_log();
   if (!lb) return lb.error();
   if (la->size() != lb->size())
-    d.add(fmt::format("{} logged interactions in {}, {} in {}", la->size(), a.path(), lb->size(), b.path()));
+    d.add(fmt::format("{} logged interactions in {}, {} in {}", la->size(), a.path(), lb->size(),
+                      b.path()));
   for (size_t i = 0; i < std::min(la->size(), lb->size()); ++i) compare_log(d, (*la)[i], (*lb)[i]);
   return std::move(d).lines();
 }

@@ -23,16 +23,20 @@ struct Part {
   MethodSet methods;
 };
 
-Error at(const std::string& where, std::string message) { return Error{std::move(message), where, {}, {}}; }
+Error at(const std::string& where, std::string message) {
+  return Error{std::move(message), where, {}, {}};
+}
 
 // Made from one part's clips, so stale in the merge (load_recognizer recomputes them).
 bool is_threshold_key(const std::string& k) {
-  return k.rfind("threshold.", 0) == 0 || k.rfind("threshold@", 0) == 0 || k.rfind("thresholds.", 0) == 0;
+  return k.rfind("threshold.", 0) == 0 || k.rfind("threshold@", 0) == 0 ||
+         k.rfind("thresholds.", 0) == 0;
 }
 
 std::string describe(const MethodSet& m) {
   std::string s;
-  for (const auto& [name, vp] : m) s += fmt::format("{}{} v{} '{}'", s.empty() ? "" : ", ", name, vp.first, vp.second);
+  for (const auto& [name, vp] : m)
+    s += fmt::format("{}{} v{} '{}'", s.empty() ? "" : ", ", name, vp.first, vp.second);
   return s.empty() ? "none" : s;
 }
 
@@ -53,9 +57,10 @@ Result<Part> read_part(const std::string& path) {
   auto info = db->info();
   if (!info) return info.error();
   if (info->log_entries > 0)
-    return at(path, fmt::format("{} logged interactions: a part of an index has none (merge takes what "
-                                "`bisector index` makes)",
-                                info->log_entries));
+    return at(path,
+              fmt::format("{} logged interactions: a part of an index has none (merge takes what "
+                          "`bisector index` makes)",
+                          info->log_entries));
   std::set<std::string> indexed;
   for (const auto& s : p.sessions)
     if (s.status == "indexed") indexed.insert(s.hash);
@@ -63,15 +68,17 @@ Result<Part> read_part(const std::string& path) {
   if (!clips) return clips.error();
   for (auto& c : *clips) {
     if (c.segment < 0 || !indexed.count(c.session_hash))
-      return at(path, fmt::format("clip {} ({}) belongs to no indexed session of this part (promoted from "
-                                  "the log?): merge takes what `bisector index` makes",
-                                  c.id, c.label));
+      return at(path, fmt::format(
+                          "clip {} ({}) belongs to no indexed session of this part (promoted from "
+                          "the log?): merge takes what `bisector index` makes",
+                          c.id, c.label));
     for (const auto& k : c.keyframes) {
       const auto vp = std::make_pair(k.method_version, k.method_params);
       auto [it, fresh] = p.methods.emplace(k.method, vp);
       if (!fresh && it->second != vp)
-        return at(path, fmt::format("method {} is stored as v{} '{}' and as v{} '{}' (re-indexed in part?)",
-                                    k.method, it->second.first, it->second.second, vp.first, vp.second));
+        return at(path, fmt::format(
+                            "method {} is stored as v{} '{}' and as v{} '{}' (re-indexed in part?)",
+                            k.method, it->second.first, it->second.second, vp.first, vp.second));
     }
     p.clips[c.session_hash].push_back(std::move(c));
   }
@@ -89,9 +96,10 @@ Status check_shards(const std::vector<Part>& parts) {
     auto s = parse_shard(it->second);
     if (!s) return at(p.path, "meta " + std::string(kShardMetaKey) + ": " + s.error().message);
     if (count && s->count != count)
-      return at(p.path, fmt::format("part {} of a {}-part index, but {} is of a {}-part index (parts of "
-                                    "two shardings)",
-                                    it->second, s->count, count_from, count));
+      return at(p.path,
+                fmt::format("part {} of a {}-part index, but {} is of a {}-part index (parts of "
+                            "two shardings)",
+                            it->second, s->count, count_from, count));
     count = s->count, count_from = p.path;
     if (auto [old, fresh] = seen.emplace(s->index, p.path); !fresh)
       return at(p.path, fmt::format("part {} again (also {})", it->second, old->second));
@@ -100,16 +108,18 @@ Status check_shards(const std::vector<Part>& parts) {
     std::string missing;
     for (int i = 0; i < count; ++i)
       if (!seen.count(i)) missing += fmt::format("{}{}/{}", missing.empty() ? "" : ", ", i, count);
-    return at(count_from, fmt::format("a part of a {}-part index, but part(s) {} are not given (every "
-                                      "part 0..{} once; an empty part is a database too)",
-                                      count, missing, count - 1));
+    return at(count_from,
+              fmt::format("a part of a {}-part index, but part(s) {} are not given (every "
+                          "part 0..{} once; an empty part is a database too)",
+                          count, missing, count - 1));
   }
   return {};
 }
 
 }  // namespace
 
-Result<MergeReport> merge_databases(const std::vector<std::string>& paths, const std::string& output) {
+Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
+                                    const std::string& output) {
   if (paths.empty()) return at(output, "no parts to merge into");
   std::vector<Part> parts;
   for (const auto& path : paths) {
@@ -119,7 +129,8 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths, const
   }
   MergeReport rep;
   rep.parts = static_cast<int>(parts.size());
-  std::map<std::string, std::pair<std::string, std::string>> meta;  // key -> value, first part with it
+  std::map<std::string, std::pair<std::string, std::string>>
+      meta;  // key -> value, first part with it
   for (const auto& p : parts) {
     bool thresholds = false;
     for (const auto& [k, v] : p.meta) {
@@ -130,21 +141,24 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths, const
       }
       auto [it, fresh] = meta.emplace(k, std::make_pair(v, p.path));
       if (!fresh && it->second.first != v)
-        return at(p.path, fmt::format("meta {} is '{}' here but '{}' in {}: the parts of one index agree "
-                                      "(same --rate, --config and methods)",
-                                      k, v, it->second.first, it->second.second));
+        return at(p.path,
+                  fmt::format("meta {} is '{}' here but '{}' in {}: the parts of one index agree "
+                              "(same --rate, --config and methods)",
+                              k, v, it->second.first, it->second.second));
     }
     if (thresholds)
-      rep.notes.push_back(p.path + ": class thresholds made from this part's clips only: not copied "
-                                   "(computed from all clips on first use)");
+      rep.notes.push_back(p.path +
+                          ": class thresholds made from this part's clips only: not copied "
+                          "(computed from all clips on first use)");
   }
   const Part* ref = nullptr;
   for (const auto& p : parts) {
     if (p.methods.empty()) continue;
     if (ref && p.methods != ref->methods)
-      return at(p.path, fmt::format("methods {} here but {} in {}: the parts of one index agree (same "
-                                    "--methods, --config and bisector version)",
-                                    describe(p.methods), describe(ref->methods), ref->path));
+      return at(p.path,
+                fmt::format("methods {} here but {} in {}: the parts of one index agree (same "
+                            "--methods, --config and bisector version)",
+                            describe(p.methods), describe(ref->methods), ref->path));
     if (!ref) ref = &p;
   }
   if (auto st = check_shards(parts); !st) return st.error();
@@ -154,9 +168,10 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths, const
   for (const auto& p : parts)
     for (const auto& s : p.sessions) {
       if (auto [it, fresh] = owner.emplace(s.hash, &p); !fresh)
-        return at(p.path, fmt::format("session {} ({}) is in {} too: the parts overlap (parts of two "
-                                      "shardings, or one part given twice?)",
-                                      s.hash, s.path, it->second->path));
+        return at(p.path,
+                  fmt::format("session {} ({}) is in {} too: the parts overlap (parts of two "
+                              "shardings, or one part given twice?)",
+                              s.hash, s.path, it->second->path));
       order.emplace_back(&s, &p);
     }
   // `bisector index` inserts in path order: so do we, and clip ids come out the same.
@@ -172,16 +187,17 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths, const
   auto info = out.info();
   if (!info) return info.error();
   if (!have->empty() || info->clip_count > 0)
-    return at(out.path(), fmt::format("the output holds {} sessions and {} clips already: merge writes into "
-                                      "a new or empty database",
-                                      have->size(), info->clip_count));
+    return at(out.path(),
+              fmt::format("the output holds {} sessions and {} clips already: merge writes into "
+                          "a new or empty database",
+                          have->size(), info->clip_count));
   auto out_meta = out.all_meta();
   if (!out_meta) return out_meta.error();
   for (const auto& [k, vp] : meta) {
     auto it = out_meta->find(k);
     if (it != out_meta->end() && it->second != vp.first)
-      return at(out.path(), fmt::format("the output's meta {} is '{}', the parts' '{}' (from {})", k,
-                                        it->second, vp.first, vp.second));
+      return at(out.path(), fmt::format("the output's meta {} is '{}', the parts' '{}' (from {})",
+                                        k, it->second, vp.first, vp.second));
   }
 
   for (const auto& [k, vp] : meta)

@@ -39,14 +39,18 @@ Result<ShardSpec> parse_shard(const std::string& text) {
   ShardSpec s;
   if (slash == std::string::npos || !parse_int(text.substr(0, slash), s.index) ||
       !parse_int(text.substr(slash + 1), s.count))
-    return Error{fmt::format("--shard '{}' is not I/N (two whole numbers, e.g. 0/4)", text), {}, {}, {}};
+    return Error{
+        fmt::format("--shard '{}' is not I/N (two whole numbers, e.g. 0/4)", text), {}, {}, {}};
   if (s.count < 1 || s.count > 1000000)
     return Error{fmt::format("--shard '{}': N must be 1 to 1000000", text), {}, {}, {}};
   if (s.index < 0 || s.index >= s.count)
-    return Error{fmt::format("--shard '{}': parts are numbered 0 to {} (like sbatch --array=0-{} and "
-                             "SLURM_ARRAY_TASK_ID)",
-                             text, s.count - 1, s.count - 1),
-                 {}, {}, {}};
+    return Error{
+        fmt::format("--shard '{}': parts are numbered 0 to {} (like sbatch --array=0-{} and "
+                    "SLURM_ARRAY_TASK_ID)",
+                    text, s.count - 1, s.count - 1),
+        {},
+        {},
+        {}};
   return s;
 }
 
@@ -56,7 +60,8 @@ int shard_of_hash(const std::string& hash, int count) {
   if (count <= 1) return 0;
   uint64_t v = 0;
   const auto r = std::from_chars(hash.data(), hash.data() + hash.size(), v, 16);
-  if (hash.size() != 16 || r.ec != std::errc{} || r.ptr != hash.data() + hash.size()) v = fnv1a(hash);
+  if (hash.size() != 16 || r.ec != std::errc{} || r.ptr != hash.data() + hash.size())
+    v = fnv1a(hash);
   return static_cast<int>(mix(v) % static_cast<uint64_t>(count));
 }
 
@@ -73,9 +78,11 @@ Status record_shard(Database& db, const ShardSpec& s) {
   auto old = db.meta(kShardMetaKey);
   if (!old.ok()) return old.error();
   if (old->has_value() && **old != to_string(s))
-    return Error{fmt::format("the database holds part {} already; part {} needs a file of its own", **old,
-                             to_string(s)),
-                 db.path(), {}, {}};
+    return Error{fmt::format("the database holds part {} already; part {} needs a file of its own",
+                             **old, to_string(s)),
+                 db.path(),
+                 {},
+                 {}};
   return db.set_meta(kShardMetaKey, to_string(s));
 }
 

@@ -27,7 +27,7 @@ bisector=$build/apps/bisector
 [ -x "$bisector" ] || { echo "cluster test: FAILED: no $bisector (build first)" >&2; exit 1; }
 clips=${BISECTOR_CLUSTER_CLIPS:-9}
 n=${BISECTOR_CLUSTER_SHARDS:-3}
-index_args=${BISECTOR_CLUSTER_INDEX_ARGS:---rate 5}
+index_args=${BISECTOR_CLUSTER_INDEX_ARGS-"--rate 5"}
 
 work=$(mktemp -d /tmp/bisector-cluster.XXXXXX)
 pids=()
@@ -159,12 +159,14 @@ shards=$(cat "$work"/jobs/index-*.log | grep -h '^bisector-shard ' || true)
 [ "$(wc -l <<<"$shards")" = "$n" ] || fail "expected $n bisector-shard lines in the job logs"
 mline=$(cat "$work"/jobs/merge-*.log | grep -h '^bisector-merge ' || true)
 [ -n "$mline" ] || fail "no bisector-merge line in the merge log"
-awk -v single="$single" -v wall="$(awk "BEGIN { print $t1 - $t0 }")" -v merge="$(awk '{print $7}' <<<"$mline")" '
+# sbatch --wait polls with a growing interval: the merge's own end time says when it was done.
+awk -v single="$single" -v t0="$t0" -v t1="$t1" -v mstart="$(awk '{print $3}' <<<"$mline")" \
+    -v mend="$(awk '{print $5}' <<<"$mline")" -v merge="$(awk '{print $7}' <<<"$mline")" '
   { s = $8; sum += s; if (s > max) max = s; if (min == "" || $4 < min) min = $4; if ($6 > end) end = $6
     printf "cluster test: part %s: %.1f s\n", $2, s }
   END {
-    printf "cluster test: parts: sum %.1f s, longest %.1f s; the array took %.1f s (first start to last end), the merge %.1f s; submit to merged %.1f s\n", sum, max, end - min, merge, wall
+    printf "cluster test: parts: sum %.1f s, longest %.1f s; the array took %.1f s (first start to last end), the merge %.1f s (started %.1f s after the last part); submit to merged %.1f s (sbatch --wait returned %.1f s later)\n", sum, max, end - min, merge, mstart - end, mend - t0, t1 - mend
     printf "cluster test: single machine (all cores): %s s\n", single
-    printf "cluster test: speed-up here %.2fx (single / (array + merge)); on %d nodes, one part each: %.2fx (sum of parts / (longest part + merge))\n", single / (end - min + merge), NR, sum / (max + merge)
+    printf "cluster test: speed-up here %.2fx (single / (submit to merged)); on %d nodes, one part each: %.2fx (sum of parts / (longest part + merge))\n", single / (mend - t0), NR, sum / (max + merge)
   }' <<<"$shards"
 say "passed: the merged database of $n parts equals the single-machine index"

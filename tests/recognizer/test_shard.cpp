@@ -37,8 +37,8 @@ std::vector<std::string> text_files(const fs::path& dir, int from, int to) {
 }
 
 // A database made through the API: `sessions` of one clip each ("pos" key-frames).
-void make_db(const std::string& path, const std::vector<std::string>& hashes, const std::string& rate = "2",
-             int version = 1) {
+void make_db(const std::string& path, const std::vector<std::string>& hashes,
+             const std::string& rate = "2", int version = 1) {
   fs::remove(path);
   auto db = Database::open(path);
   REQUIRE(db.ok());
@@ -47,7 +47,8 @@ void make_db(const std::string& path, const std::vector<std::string>& hashes, co
     ClipRecord c;
     c.label = "pick_up", c.object = "box", c.session_path = "/s/" + h + ".bsn", c.session_hash = h;
     c.segment = 0, c.frame_begin = 0, c.frame_end = 10, c.start = 0, c.end = 1;
-    c.keyframes.push_back(ClipKeyframes{"pos", version, "p", {0, 5}, {0.0, 0.5}, {{1, 2}, {3, 4}}, 10, 0});
+    c.keyframes.push_back(
+        ClipKeyframes{"pos", version, "p", {0, 5}, {0.0, 0.5}, {{1, 2}, {3, 4}}, 10, 0});
     REQUIRE(db->add_session(SessionRecord{h, c.session_path, "indexed", "", 0}, {c}).ok());
   }
 }
@@ -96,7 +97,7 @@ TEST_CASE("shards are deterministic, partition the sessions and are stable when 
     for (const auto& f : select_shard(first, {i, n})) {
       CHECK(part_of.emplace(f, i).second);  // in one part only
     }
-  CHECK(part_of.size() == first.size());    // and in one at least
+  CHECK(part_of.size() == first.size());  // and in one at least
   CHECK(select_shard(first, {0, 1}) == first);
   CHECK(select_shard(first, {1, n}) == select_shard(first, {1, n}));
 
@@ -212,8 +213,10 @@ TEST_CASE("merge refuses parts that do not fit together, naming the file", "[mer
   CHECK_THAT(merge_error({p("a.db"), p("version.db")}, out),
              Catch::Contains("version.db") && Catch::Contains("methods pos v2"));
   CHECK_THAT(merge_error({p("a.db"), p("overlap.db")}, out),
-             Catch::Contains("overlap.db") && Catch::Contains("00000000000000a2") && Catch::Contains("overlap"));
-  CHECK_THAT(merge_error({p("a.db"), p("missing.db")}, out), Catch::Contains("missing.db: no such database"));
+             Catch::Contains("overlap.db") && Catch::Contains("00000000000000a2") &&
+                 Catch::Contains("overlap"));
+  CHECK_THAT(merge_error({p("a.db"), p("missing.db")}, out),
+             Catch::Contains("missing.db: no such database"));
   CHECK_THAT(merge_error({p("a.db"), p("text.db")}, out), Catch::Contains("text.db"));
   CHECK_FALSE(fs::exists(out));  // refused parts leave no output behind
   CHECK_THAT(merge_error({}, out), Catch::Contains("no parts"));

@@ -18,11 +18,12 @@ struct MergeReport {
   std::vector<std::string> notes;  ///< what was left out, and why (stale thresholds)
 };
 
-/// Writes into `output` (opened with Database::open once the parts are checked) exactly the database one `bisector index` of all the parts' sessions, in
-/// path order, would have made: the sessions (failed ones too) in path order, each with its
-/// clips in their order, so clip ids follow path order; the key-frames of every method; the
-/// meta (index.feature_rate, ...). Class thresholds of the parts are not copied: they were
-/// made from a part's clips only (the recognizer computes them from all clips on first use).
+/// Writes into `output` (opened with Database::open once the parts are checked) exactly the
+/// database one `bisector index` of all the parts' sessions, in path order, would have made: the
+/// sessions (failed ones too) in path order, each with its clips in their order, so clip ids follow
+/// path order; the key-frames of every method; the meta (index.feature_rate, ...). Class thresholds
+/// of the parts are not copied: they were made from a part's clips only (the recognizer computes
+/// them from all clips on first use).
 ///
 /// Refused, with an Error naming the file: a part that is missing or not an interaction
 /// database; parts that disagree on a meta entry (index.feature_rate) or on the methods, their
@@ -32,7 +33,8 @@ struct MergeReport {
 /// outside any session or with logged interactions (not what `bisector index` makes); an
 /// output that already holds sessions or clips. Checks all come before the first write; an
 /// interrupted merge leaves whole sessions (one transaction each): empty the output and rerun.
-Result<MergeReport> merge_databases(const std::vector<std::string>& parts, const std::string& output);
+Result<MergeReport> merge_databases(const std::vector<std::string>& parts,
+                                    const std::string& output);
 
 /// The differences between two databases, one line each, at most `limit` (0 = all): their
 /// sessions, clips (ids, fields, key-frames of every method: indices, times, blobs), meta and
