@@ -46,7 +46,16 @@ wait_opt=()
 merge=$(sbatch --parsable "${wait_opt[@]}" --dependency=afterok:"$array" --kill-on-invalid-dep=yes \
   --output="$logs/merge-%j.log" $msb "$here/merge.sbatch" "$parts" "$n" "$out") || {
   rc=$?
-  echo "merge: job ${merge%%;*} failed or was cancelled (exit $rc): see $logs/" >&2
+  echo "merge: job ${merge%%;*} failed (exit $rc): see $logs/" >&2
   exit $rc
 }
-echo "merge: job ${merge%%;*} -> $out"
+merge=${merge%%;*}
+if [ $wait = 1 ]; then
+  # A merge cancelled because a task failed never ran, and sbatch --wait says 0 for it.
+  state=$(scontrol show job -o "$merge" 2>/dev/null | grep -o 'JobState=[A-Z_]*' || true)
+  if [ -n "$state" ] && [ "$state" != JobState=COMPLETED ]; then
+    echo "merge: job $merge ended ${state#JobState=} (a task of array $array failed?): see $logs/" >&2
+    exit 1
+  fi
+fi
+echo "merge: job $merge -> $out"

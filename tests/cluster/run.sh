@@ -19,7 +19,7 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "${1:-$root/build}" && pwd)
 say() { echo "cluster test: $*"; }
 skip() { say "skipped: $*"; exit 0; }
-for b in munged munge unmunge slurmctld slurmd sbatch sinfo squeue scancel; do
+for b in munged munge unmunge slurmctld slurmd sbatch sinfo squeue scancel scontrol; do
   command -v "$b" >/dev/null || skip "$b is not installed (scripts/install-deps.sh installs munge and slurm-wlm)"
 done
 [ "$(id -u)" = 0 ] || skip "needs root (slurmd and SlurmUser=root)"
@@ -132,8 +132,10 @@ say "the node is idle"
 # --- sessions ---
 "$bisector" synth --out "$work/sessions" --clips "$clips" --rate 30 --seed 17 >"$work/synth.log" 2>&1 ||
   { cat "$work/synth.log"; fail "bisector synth"; }
+# A corrupt one too: recorded as failed by whichever part gets it, as by the single index.
+echo "not a session" >"$work/sessions/corrupt.bsn"
 nsess=$(find "$work/sessions" -name '*.bsn' | wc -l)
-say "$nsess sessions (bisector synth --clips $clips --rate 30 --seed 17), index options: $index_args"
+say "$nsess sessions (bisector synth --clips $clips --rate 30 --seed 17, and a corrupt one), index options: $index_args"
 
 # --- the sharded index on the cluster: the array, then the dependent merge ---
 t0=$(date +%s.%N)
@@ -147,9 +149,10 @@ for ((i = 0; i < n; ++i)) do
 done
 
 # --- one machine: the same sessions, the same options, all cores ---
+rc=0
 # shellcheck disable=SC2086  # index_args is a list of options
-"$bisector" index "$work/sessions" -o "$work/single.db" $index_args >"$work/single.log" 2>&1 ||
-  { cat "$work/single.log"; fail "the single-machine index"; }
+"$bisector" index "$work/sessions" -o "$work/single.db" $index_args >"$work/single.log" 2>&1 || rc=$?
+[ $rc = 2 ] || { cat "$work/single.log"; fail "the single-machine index exited $rc, not 2 (one failed session)"; }
 single=$(sed -n 's/.* in \([0-9.]*\) s (.*/\1/p' "$work/single.log")
 "$bisector" db diff "$work/single.db" "$work/merged.db" || fail "the merged database differs from the single-machine one"
 "$bisector" db info --db "$work/merged.db"
