@@ -116,21 +116,11 @@ Status check_shards(const std::vector<Part>& parts) {
   return {};
 }
 
-}  // namespace
-
-Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
-                                    const std::string& output) {
-  if (paths.empty()) return at(output, "no parts to merge into");
-  std::vector<Part> parts;
-  for (const auto& path : paths) {
-    auto p = read_part(path);
-    if (!p) return p.error();
-    parts.push_back(std::move(*p));
-  }
-  MergeReport rep;
-  rep.parts = static_cast<int>(parts.size());
-  std::map<std::string, std::pair<std::string, std::string>>
-      meta;  // key -> value, first part with it
+// Meta entries (key -> value, first part with it) every part that has them agrees on; shard and
+// threshold entries aside.
+using AgreedMeta = std::map<std::string, std::pair<std::string, std::string>>;
+Result<AgreedMeta> agreed_meta(const std::vector<Part>& parts, std::vector<std::string>& notes) {
+  AgreedMeta meta;
   for (const auto& p : parts) {
     bool thresholds = false;
     for (const auto& [k, v] : p.meta) {
@@ -147,10 +137,14 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
                               k, v, it->second.first, it->second.second));
     }
     if (thresholds)
-      rep.notes.push_back(p.path +
-                          ": class thresholds made from this part's clips only: not copied "
-                          "(computed from all clips on first use)");
+      notes.push_back(p.path +
+                      ": class thresholds made from this part's clips only: not copied "
+                      "(computed from all clips on first use)");
   }
+  return meta;
+}
+
+Status same_methods(const std::vector<Part>& parts) {
   const Part* ref = nullptr;
   for (const auto& p : parts) {
     if (p.methods.empty()) continue;
@@ -161,9 +155,13 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
                             describe(p.methods), describe(ref->methods), ref->path));
     if (!ref) ref = &p;
   }
-  if (auto st = check_shards(parts); !st) return st.error();
+  return {};
+}
 
-  std::vector<std::pair<const SessionRecord*, const Part*>> order;
+// Every session of every part once, in the order `bisector index` inserts them: by path.
+using SessionOrder = std::vector<std::pair<const SessionRecord*, const Part*>>;
+Result<SessionOrder> path_order(const std::vector<Part>& parts) {
+  SessionOrder order;
   std::map<std::string, const Part*> owner;
   for (const auto& p : parts)
     for (const auto& s : p.sessions) {
@@ -174,14 +172,14 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
                               s.hash, s.path, it->second->path));
       order.emplace_back(&s, &p);
     }
-  // `bisector index` inserts in path order: so do we, and clip ids come out the same.
   std::sort(order.begin(), order.end(), [](const auto& a, const auto& b) {
     return std::tie(a.first->path, a.first->hash) < std::tie(b.first->path, b.first->hash);
   });
+  return order;
+}
 
-  auto opened = Database::open(output);  // only now: a refused part leaves no empty output behind
-  if (!opened) return opened.error();
-  Database& out = *opened;
+// An empty output, whose meta (if any) agrees with the parts'; returns its meta.
+Result<std::map<std::string, std::string>> check_output(Database& out, const AgreedMeta& meta) {
   auto have = out.sessions();
   if (!have) return have.error();
   auto info = out.info();
@@ -199,12 +197,41 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
       return at(out.path(), fmt::format("the output's meta {} is '{}', the parts' '{}' (from {})",
                                         k, it->second, vp.first, vp.second));
   }
+  return out_meta;
+}
 
-  for (const auto& [k, vp] : meta)
+}  // namespace
+
+Result<MergeReport> merge_databases(const std::vector<std::string>& paths,
+                                    const std::string& output) {
+  if (paths.empty()) return at(output, "no parts to merge into");
+  std::vector<Part> parts;
+  for (const auto& path : paths) {
+    auto p = read_part(path);
+    if (!p) return p.error();
+    parts.push_back(std::move(*p));
+  }
+  MergeReport rep;
+  rep.parts = static_cast<int>(parts.size());
+  auto meta = agreed_meta(parts, rep.notes);
+  if (!meta) return meta.error();
+  if (auto st = same_methods(parts); !st) return st.error();
+  if (auto st = check_shards(parts); !st) return st.error();
+  auto order = path_order(parts);
+  if (!order) return order.error();
+
+  auto opened = Database::open(output);  // only now: a refused part leaves no empty output behind
+  if (!opened) return opened.error();
+  Database& out = *opened;
+  auto out_meta = check_output(out, *meta);
+  if (!out_meta) return out_meta.error();
+
+  for (const auto& [k, vp] : *meta)
     if (!out_meta->count(k))
       if (auto st = out.set_meta(k, vp.first); !st) return st.error();
   static const std::vector<ClipRecord> kNone;
-  for (const auto& [s, p] : order) {
+  // As `bisector index`: one transaction per session, in path order, so clip ids are the same.
+  for (const auto& [s, p] : *order) {
     auto it = p->clips.find(s->hash);
     const auto& clips = it == p->clips.end() ? kNone : it->second;
     auto ids = out.add_session(*s, clips);
