@@ -8,8 +8,8 @@
 # OUTPUT: a new SQLite file, or a PostgreSQL URI (postgresql://user@host/dbname, where bisector
 # is built with PostgreSQL) with the password in ~/.pgpass or the file PGPASSFILE names, never
 # on the command line. Every part 0..N-1 must be there (a missing one is an error naming it).
-# Resources: one CPU; memory about twice the parts' total size (the merge reads every part's
-# clips before it writes the first, so a refused merge writes nothing).
+# Resources: one CPU; memory a little over the parts' total size (the merge reads every part's
+# clips before it writes the first, so a refused merge writes nothing; 82 MB of parts: 91 MB).
 #SBATCH --job-name=bisector-merge
 #SBATCH --cpus-per-task=1
 #SBATCH --mem=2G
