@@ -72,7 +72,8 @@ void run_index(const IndexArgs& a) {
   if (shard) {
     const size_t all = files.size();
     files = recognizer::select_shard(files, *shard);
-    std::fprintf(stderr, "part %s: %zu of %zu sessions\n", a.shard.c_str(), files.size(), all);
+    std::fprintf(stderr, "part %s: %zu of %zu sessions\n", recognizer::to_string(*shard).c_str(),
+                 files.size(), all);
   }
   auto db = recognizer::Database::open(a.output);
   if (!db.ok()) throw BisectorError(db.error());
