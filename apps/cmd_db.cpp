@@ -82,6 +82,8 @@ void run_copy(const std::string& from, const std::string& to) {
 
 }  // namespace
 
+void register_db_merge(CLI::App& db);  // cmd_db_merge.cpp
+
 void register_db(CLI::App& app) {
   auto path = std::make_shared<std::string>("interactions.db");
   auto* cmd = app.add_subcommand("db", "Inspect an interaction database and curate its log");
@@ -123,6 +125,7 @@ void register_db(CLI::App& app) {
   copy->add_option("SRC", *from, "The database to copy (file or postgresql:// URI)")->required();
   copy->add_option("DST", *to, "The new database (file or postgresql:// URI)")->required();
   copy->callback([from, to] { run_copy(*from, *to); });
+  register_db_merge(*cmd);
 }
 
 }  // namespace bisector::apps

@@ -7,7 +7,9 @@
 #     seeds; this one gates (BISECTOR_CI_FUZZ=0 skips it);
 #  3. the normal build (build/) runs every test (the Catch2 tests and, as the ctest
 #     python/pytest, the Python module's pytest suite), then the package test
-#     (tests/package/run.sh: Debian packages, installed binary, consumer program); this one gates.
+#     (tests/package/run.sh: Debian packages, installed binary, consumer program), then the
+#     cluster test (tests/cluster/run.sh: a sharded index on a single-node Slurm of its own,
+#     merged and compared with one machine's; skipped without Slurm or root); this one gates.
 # Both ctest passes run the database tests against SQLite and against a throw-away PostgreSQL
 # server this script starts (scripts/pg-test-server.sh: its own cluster in a temporary folder,
 # on 127.0.0.1 and a Unix socket) and removes on exit, however the run ends.
@@ -63,3 +65,5 @@ bash "$root/scripts/build.sh" "$root/build" -DBISECTOR_BENCH=OFF
 ctest --test-dir "$root/build" -j "$jobs" --output-on-failure --timeout 600
 echo "== package test (tests/package/run.sh) =="
 bash "$root/tests/package/run.sh" "$root/build"
+echo "== cluster test (tests/cluster/run.sh) =="
+bash "$root/tests/cluster/run.sh" "$root/build"

@@ -72,3 +72,27 @@ TEST_CASE("index, live, list-log, promote and copy with a postgresql:// database
   REQUIRE(r.code == 0);
   CHECK(info_body(run("db info --db " + back).out) == info_body(run("db info --db '" + *pg + "'").out));
 }
+
+TEST_CASE("parts indexed apart merge straight into PostgreSQL, equal to one machine's index",
+          "[server]") {
+  const auto pg = test::fresh_pg("merge");
+  if (!pg) return;
+  const std::string dir = test::tmp_path("cli_pg_", "merge");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  REQUIRE(run("synth --out " + dir + "/sessions --clips 4 --rate 30 --seed 3").code == 0);
+  const std::string opts = " --methods multi_pfh,pos --rate 5 --threads 1";
+  Run r = run("index " + dir + "/sessions -o " + dir + "/single.db" + opts);
+  REQUIRE(r.code == 0);
+  for (const std::string part : {"0", "1"}) {
+    r = run("index " + dir + "/sessions --shard " + part + "/2 -o " + dir + "/p" + part + ".db" + opts);
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+  }
+  r = run("db merge " + dir + "/p0.db " + dir + "/p1.db -o '" + *pg + "'");
+  INFO(r.out);
+  REQUIRE(r.code == 0);
+  r = run("db diff " + dir + "/single.db '" + *pg + "'");
+  INFO(r.out);
+  CHECK(r.code == 0);  // same sessions, clips (ids too), key-frames and meta
+}

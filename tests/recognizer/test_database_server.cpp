@@ -15,6 +15,7 @@
 #include <functional>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <set>
 #include <thread>
 
@@ -78,25 +79,24 @@ TEST_CASE("4 writer processes x 500 events and 2 promoters: exact counts", "[dat
       }
       return 0;
     }));
-  // Two promoters race for the same first kPromote entries: each must be promoted exactly once.
+  // Two promoters race for the same kPromote entries (writer 0's first ones, by key: ids are
+  // not in commit order, so "the first 100 ids" differ between two snapshots): each must end
+  // up promoted exactly once.
   for (int p = 0; p < 2; ++p)
     kids.push_back(spawn([&] {
       auto db = Database::open(*target);
       if (!db.ok()) return 2;
-      std::vector<int64_t> ids;
-      for (int tries = 0; tries < 6000; ++tries) {
+      std::map<std::string, int64_t> wanted;
+      for (int tries = 0; tries < 6000 && wanted.size() < static_cast<size_t>(kPromote); ++tries) {
         auto log = db->list_log();
         if (!log.ok()) return 3;
-        if (log->size() >= static_cast<size_t>(kPromote)) {
-          for (const auto& e : *log) ids.push_back(e.id);
-          break;
-        }
+        for (const auto& e : *log)
+          if (e.key.rfind("w0-", 0) == 0 && std::stoi(e.key.substr(3)) < kPromote) wanted[e.key] = e.id;
         usleep(5000);
       }
-      if (ids.size() < static_cast<size_t>(kPromote)) return 5;
-      std::sort(ids.begin(), ids.end());
-      for (int i = 0; i < kPromote; ++i) {
-        auto c = db->promote(ids[i], "hold");
+      if (wanted.size() < static_cast<size_t>(kPromote)) return 5;
+      for (const auto& [key, id] : wanted) {
+        auto c = db->promote(id, "hold");
         if (!c.ok() && c.error().message.find("already promoted") == std::string::npos) {
           std::fprintf(stderr, "promoter: %s\n", c.error().to_string().c_str());
           return 6;
