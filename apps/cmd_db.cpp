@@ -86,7 +86,7 @@ void register_db_merge(CLI::App& db);  // cmd_db_merge.cpp
 
 void register_db(CLI::App& app) {
   auto path = std::make_shared<std::string>("interactions.db");
-  auto* cmd = app.add_subcommand("db", "Inspect an interaction database and curate its log");
+  auto* cmd = app.add_subcommand("db", "Inspect an interaction database, curate its log, copy, merge and compare databases");
   cmd->require_subcommand(1);
   auto* info =
       cmd->add_subcommand("info", "Clip counts per method and class, sessions, thresholds");

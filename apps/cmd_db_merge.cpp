@@ -66,9 +66,9 @@ void register_db_merge(CLI::App& db) {
   merge
       ->add_option(
           "-o,--output", m->output,
-          "The merged database: a new or empty SQLite file, or any URI Database::open accepts "
-          "(postgresql://user@host/dbname where built with PostgreSQL: the password from "
-          "~/.pgpass or PGPASSFILE, never on the command line)")
+          "The merged database: a new or empty SQLite file, or a PostgreSQL server as "
+          "postgresql://user@host/dbname (the password from ~/.pgpass or PGPASSFILE, never on "
+          "the command line)")
       ->required();
   merge->callback([m] { run_merge(*m); });
 

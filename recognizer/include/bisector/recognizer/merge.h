@@ -1,6 +1,6 @@
 // Joining the parts of a sharded index (`bisector index --shard I/N`) into one database, and
 // comparing two databases. Both go through the Database API only, so either end may be any
-// backend Database::open accepts (an SQLite file; a PostgreSQL URI where it is built in).
+// backend Database::open accepts (an SQLite file or a PostgreSQL URI).
 #pragma once
 
 #include <bisector/recognizer/database.h>
