@@ -18,27 +18,19 @@ Result<std::unique_ptr<drivers::Source>> open_replay_kind(const std::string& spe
 }  // namespace
 
 const std::vector<SourceKind>& source_kinds() {
-  // @@source-table@@ -- one row per spec prefix; hardware drivers add theirs below replay:
-  // (their open functions live in drivers/, declared in a drivers header included above).
-  static const std::vector<SourceKind> kinds = {
-      {"replay:",
-       "replay:FILE[?factor=F&start=S&end=E&loop=1&live=1]  a recorded session (factor 1 real "
-       "time, 0 as fast as possible; start/end in s into the recording; live=1 treats it as "
-       "hardware: frames the features cannot keep up with are dropped and counted)",
-       &open_replay_kind},
-      {"polhemus-usb", "polhemus-usb[:SERIAL]  a Polhemus Liberty/Patriot/Latus on USB (vendor 0f44)",
-       &drivers::open_polhemus_usb_spec},
-      {"polhemus-serial:", "polhemus-serial:PORT[?baud=115200]  a Polhemus on RS-232 (/dev/ttyUSB0)",
-       &drivers::open_polhemus_serial_spec},
-      {"polhemus-raw:", "polhemus-raw:FILE[?factor=F]  a raw byte dump of a Polhemus (offline)",
-       &drivers::open_polhemus_raw_spec},
-      {"can:", "can:IFACE[?candump=LOG]  the CAN sensor hub on SocketCAN (candump= also logs frames)",
-       &drivers::open_can_spec},
-      {"candump:",
-       "candump:FILE[?factor=F&candump=LOG]  a can-utils candump -l log of the CAN hub "
-       "(offline; candump= copies the frames read)",
-       &drivers::open_candump_spec},
-  };
+  // replay: first, then the hardware drivers' own table (drivers/src/open.cpp): one table of
+  // driver kinds, so the two can never drift apart.
+  static const std::vector<SourceKind> kinds = [] {
+    std::vector<SourceKind> k = {
+        {"replay:",
+         "replay:FILE[?factor=F&start=S&end=E&loop=1&live=1]  a recorded session (factor 1 real "
+         "time, 0 as fast as possible; start/end in s into the recording; live=1 treats it as "
+         "hardware: frames the features cannot keep up with are dropped and counted)",
+         &open_replay_kind},
+    };
+    for (const auto& d : drivers::driver_source_kinds()) k.push_back({d.prefix, d.usage, d.open});
+    return k;
+  }();
   return kinds;
 }
 

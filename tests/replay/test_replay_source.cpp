@@ -1,5 +1,6 @@
 // The replay source: lossless ordered delivery, timing at factor 1 and 4, ranges, looping,
 // stop(), spec parsing and open_source().
+#include <bisector/drivers/open.h>
 #include <bisector/replay/replay_source.h>
 #include <bisector/replay/sources.h>
 
@@ -277,4 +278,18 @@ TEST_CASE("open_source opens replay specs and bare session paths, and rejects un
              Catch::Contains("unknown source") && Catch::Contains("replay:"));
   CHECK_THROWS_AS(ReplaySource(path + ".missing"), BisectorError);
   CHECK_THROWS_AS(ReplaySource(s, ReplayOptions{-2.0}), BisectorError);
+}
+
+TEST_CASE("the source table is replay's row then every driver kind, each in --help") {
+  const auto& kinds = source_kinds();
+  const auto& drivers = drivers::driver_source_kinds();
+  REQUIRE(kinds.size() == drivers.size() + 1);
+  CHECK(kinds[0].prefix == "replay:");
+  const std::string usage = source_usage();
+  for (size_t i = 0; i < drivers.size(); ++i) {
+    INFO(drivers[i].prefix);
+    CHECK(kinds[i + 1].prefix == drivers[i].prefix);
+    CHECK(kinds[i + 1].open == drivers[i].open);
+    CHECK(usage.find(drivers[i].usage) != std::string::npos);
+  }
 }
