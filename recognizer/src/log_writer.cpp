@@ -44,7 +44,7 @@ Result<SpillBacklog> spill_backlog(Database& spill, size_t limit) {
 
 std::string default_spill_path(const std::string& target) {
   namespace fs = std::filesystem;
-  if (target.rfind("postgres", 0) != 0) return target + "-spill.db";
+  if (!Database::is_server_target(target)) return target + "-spill.db";
   fs::path base;
   if (const char* x = std::getenv("XDG_STATE_HOME"); x && *x)
     base = x;

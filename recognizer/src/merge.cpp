@@ -42,7 +42,7 @@ std::string describe(const MethodSet& m) {
 
 Result<Part> read_part(const std::string& path) {
   std::error_code ec;
-  if (path.find("://") == std::string::npos && !std::filesystem::is_regular_file(path, ec))
+  if (!Database::is_server_target(path) && !std::filesystem::is_regular_file(path, ec))
     return at(path, "no such database (one of the parts to merge)");
   auto db = Database::open_read_only(path);
   if (!db) return db.error();
