@@ -103,6 +103,7 @@ PipelineConfig parse_or_throw(const toml::table& root, const std::string& source
                 {"normalisation", &f.normalisation, 0, 0, {"sum", "none"}},
                 {"w1", &f.w1, 0, 1e6},
                 {"w2", &f.w2, 0, 1e6},
+                {"w3", &f.w3, 0, 1e6},
                 {"pfh_samples", &f.pfh_samples, 2, 1e5}},
                source);
   read_section(root, "keyframes", {{"threshold", &c.keyframes.threshold, 0, 1e6}}, source);

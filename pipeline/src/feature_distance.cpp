@@ -32,8 +32,20 @@ double d_pfh(const FrameFeature& a, const FrameFeature& b) {
   return l1 / kPfhBins;
 }
 
-double frame_distance(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg) {
+double d_pos(const FrameFeature& a, const FrameFeature& b) {
+  if (!a.object_in_body_valid || !b.object_in_body_valid) return 0.0;
+  double l1 = 0.0;
+  for (int k = 0; k < 3; ++k) l1 += std::fabs(static_cast<double>(a.object_in_body[k]) - b.object_in_body[k]);
+  return l1;
+}
+
+double paper_frame_distance(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg) {
   return cfg.w1 * d_multi(a, b, cfg) + cfg.w2 * d_pfh(a, b);
+}
+
+double frame_distance(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg) {
+  const double d = paper_frame_distance(a, b, cfg);
+  return cfg.w3 > 0.0 ? d + cfg.w3 * d_pos(a, b) : d;
 }
 
 FrameFeature mirror_feature(const FrameFeature& f) {
@@ -42,6 +54,8 @@ FrameFeature mirror_feature(const FrameFeature& f) {
     if (f.V[r].size() != static_cast<size_t>(kLevelSizes[r])) continue;
     for (int i = 0; i < kLevelSizes[r]; ++i) m.V[r][BodyModel::mirror_label(r, i)] = f.V[r][i];
   }
+  // The torso frame's +X is the body's left (Y up, Z anterior, X = Y x Z).
+  m.object_in_body[0] = -f.object_in_body[0];
   for (int b = 0; b < kPfhBins; ++b) {
     const int i1 = b % 5, i2 = (b / 5) % 5, i3 = b / 25;
     m.pfh[i1 + 5 * (4 - i2) + 25 * i3] = f.pfh[b];

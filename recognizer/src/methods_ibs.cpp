@@ -13,12 +13,6 @@ namespace {
 
 enum class Parts { multi, pfh, both, both_rel };
 
-// multi_pfh_rel: the weight of the object's body-relative position (L1, in body sizes) beside
-// eq. 5. Chosen from the scales, not from the real-motion results: moving the object by a
-// quarter of the body's size (about 0.2 m) costs 0.005, a quarter of the median eq.-5 distance
-// between frames of the synthetic dataset (0.020, bench_feature).
-constexpr double kRelWeight = 0.02;
-
 class IbsMethod final : public FeatureMethod {
  public:
   IbsMethod(std::string name, Parts parts, const PipelineConfig& cfg)
@@ -41,7 +35,7 @@ class IbsMethod final : public FeatureMethod {
       << " body_samples_per_m2=" << cfg_.sampling.body_samples_per_m2
       << " object_samples=" << cfg_.sampling.object_samples << " seed=" << cfg_.sampling.seed
       << " keyframes=" << (parts_ == Parts::pfh ? "d_pfh" : "d_multi")
-      << (parts_ == Parts::both_rel ? " rel_weight=" + std::to_string(kRelWeight) : std::string())
+      << (parts_ == Parts::both_rel ? " w3=" + std::to_string(f.w3) : std::string())
       << (keyframe_mode() == ThresholdMode::absolute ? ">" : ">rel:") << keyframe_threshold();
     return s.str();
   }
@@ -120,7 +114,7 @@ class IbsMethod final : public FeatureMethod {
           pipeline::FrameFeature e = zero;
           e.V[r][i] = 1.0f;
           const double dm = pipeline::d_multi(zero, e, cfg_.feature);
-          dist_w_[k] = parts_ == Parts::both || parts_ == Parts::both_rel ? pipeline::frame_distance(zero, e, cfg_.feature) : dm;
+          dist_w_[k] = parts_ == Parts::both || parts_ == Parts::both_rel ? pipeline::paper_frame_distance(zero, e, cfg_.feature) : dm;
           kf_w_[k] = dm;
         }
     if (parts_ != Parts::multi)
@@ -128,11 +122,13 @@ class IbsMethod final : public FeatureMethod {
         pipeline::FrameFeature e = zero;
         e.pfh[i] = 1.0f;
         const double dp = pipeline::d_pfh(zero, e);
-        dist_w_[k] = parts_ == Parts::both || parts_ == Parts::both_rel ? pipeline::frame_distance(zero, e, cfg_.feature) : dp;
+        dist_w_[k] = parts_ == Parts::both || parts_ == Parts::both_rel ? pipeline::paper_frame_distance(zero, e, cfg_.feature) : dp;
         kf_w_[k] = parts_ == Parts::pfh ? dp : 0.0;  // ours: key-frames on d_multi only (§4.1)
       }
     if (parts_ == Parts::both_rel)
-      for (int i = 0; i < 3; ++i, ++k) dist_w_[k] = kRelWeight;  // key-frames: d_multi only
+      // multi_pfh_rel: the recognizer's frame distance, w3 * d_pos added (FeatureConfig::w3,
+      // chosen from the scales: see there). Key-frames: d_multi only.
+      for (int i = 0; i < 3; ++i, ++k) dist_w_[k] = cfg_.feature.w3;
   }
 
   std::string name_;

@@ -65,10 +65,14 @@ Result<RecognizerSetup> load_recognizer(const std::string& db_path, const Pipeli
     auto stored = db->class_thresholds(r.object);
     if (!stored) return stored.error();
     // Stored thresholds are valid for the clips and the rule they were computed with.
+    // The frame distance's parameters are part of it: thresholds of another distance (the
+    // paper's eq. 5 against the extended feature's, other weights) are recomputed.
     const AlignOptions al = recognizer_options(cfg).align;
-    const std::string made_from = fmt::format("{} clips, {}, stretch {:g}-{:g} slack {:g} penalty {:g}",
-                                              r.templates.size(), kThresholdRule, al.min_stretch, al.max_stretch,
-                                              al.slack, al.stretch_penalty);
+    const FeatureConfig& fc = cfg.feature;
+    const std::string made_from =
+        fmt::format("{} clips, {}, stretch {:g}-{:g} slack {:g} penalty {:g}, distance w1 {:g} w2 {:g} w3 {:g} levels {}",
+                    r.templates.size(), kThresholdRule, al.min_stretch, al.max_stretch, al.slack,
+                    al.stretch_penalty, fc.w1, fc.w2, fc.w3, fc.levels);
     auto count = db->meta(made_key);
     const bool fresh = count.ok() && count->has_value() && **count == made_from;
     if (!stored->empty() && fresh) {

@@ -46,11 +46,18 @@ const std::vector<TableCell>& dataset_table() {
 
 std::vector<std::string> variants_for(const std::string& o, InteractionClass cls) {
   const bool small = o == "pistol" || o == "rifle" || o == "book" || o == "cup" || o == "ball" || o == "hat";
+  // Bins are also carried at the side in one hand, like a toolbox (picked up beside the foot,
+  // put down there): the carry of the real one-handed case (CMU 143_10, docs/real-motion.md).
+  const bool bin = o == "small_bin" || o == "large_bin";
   switch (cls) {
     case IC::pick_up:
+      if (bin) return {"pick_floor", "pick_side"};
       return small ? std::vector<std::string>{"pick_table", "pick_floor"} : std::vector<std::string>{"pick_floor"};
-    case IC::put_down: return {"put_floor"};
+    case IC::put_down:
+      if (bin) return {"put_floor", "put_side"};
+      return {"put_floor"};
     case IC::hold:
+      if (bin) return {"carry_front", "carry_side"};
       if (o == "broom") return {"sweep", "carry_shoulder"};
       if (o == "tube") return {"carry_shoulder"};
       if (o == "hula_hoop") return {"hula"};

@@ -90,6 +90,16 @@ UpperKey blend_body(const UpperKey& from, const UpperKey& to, double t);
 void stand_up(MotionCtx& c);
 /// Reaches, grasps and lifts the resting object to the front carry pose.
 void do_pick(MotionCtx& c, bool two, bool lift_to_carry = true);
+/// The same with the hands' grasps given, lifting to `carry` (nullptr: stays where grasped).
+void do_pick_with(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, Pose (*carry)(MotionCtx&));
+/// A bin carried at the side like a toolbox (the one-handed carry of CMU 143_10): the dominant
+/// hand on the rim of the wall nearest the body, from above, fingers forward, the object
+/// hanging outside it. Hand-in-object of that grasp, for an object at spin 0 on the dominant side.
+std::array<std::optional<Pose>, 2> side_carry_hands(MotionCtx& c);
+/// Where the side-carried object's origin goes sideways from the stance's axis (signed, +left).
+double side_carry_offset(MotionCtx& c);
+/// Where it hangs: beside the dominant thigh, as low as the arm hanging almost straight holds it.
+Pose carry_side_pose(MotionCtx& c);
 /// Lowers the held object to `target` (world), lets go and stands up.
 void do_place(MotionCtx& c, const Pose& target);
 /// Object pose of the stance frame at forward distance `fwd`, side offset, height, yaw.

@@ -51,6 +51,18 @@ void setup_front(MotionCtx& c) {
   start_held(c, carry_front_pose(c), c.hio);
 }
 
+// Bins carried at the side in one hand (the object square to the body: spin 0).
+void setup_side(MotionCtx& c) {
+  c.spin = 0.0;
+  c.hio = side_carry_hands(c);
+  start_held(c, carry_side_pose(c), c.hio);
+}
+// On the floor beside the dominant foot, a little ahead of it.
+Pose beside_foot(MotionCtx& c) {
+  c.spin = 0.0;
+  return stance_object(0.12 + c.slack, side_carry_offset(c), 0.0, 0.0);
+}
+
 // ---- hold variants --------------------------------------------------------------------
 
 void perform_carry_walk(MotionCtx& c, const char* label) {
@@ -396,6 +408,20 @@ const MotionVariant& motion_variant(const std::string& name) {
                     do_place(c, target);
                     b.segment("put_down", t0, b.now(), "floor");
                   }});
+    v->push_back({"pick_side", InteractionClass::pick_up, false, beside_foot, {}, [](MotionCtx& c) {
+                    const double t0 = c.b.now();
+                    c.spec.two_hands = false;
+                    do_pick_with(c, side_carry_hands(c), carry_side_pose);
+                    c.b.segment("pick_up", t0, c.b.now(), "side");
+                  }});
+    v->push_back({"put_side", InteractionClass::put_down, true, {}, setup_side, [](MotionCtx& c) {
+                    const Pose target = c.b.heading_frame() * beside_foot(c);
+                    const double t0 = c.b.now();
+                    do_place(c, target);
+                    c.b.segment("put_down", t0, c.b.now(), "side");
+                  }});
+    v->push_back({"carry_side", InteractionClass::hold, true, {}, setup_side,
+                  [](MotionCtx& c) { perform_carry_walk(c, "hold"); }});
     v->push_back({"carry_front", InteractionClass::hold, true, {}, setup_front,
                   [](MotionCtx& c) { perform_carry_walk(c, "hold"); }});
     v->push_back({"carry_shoulder", InteractionClass::hold, true, {}, setup_shoulder,

@@ -158,6 +158,29 @@ double grasp_centre_left(const std::array<std::optional<Pose>, 2>& hio, double s
   return n ? sum / n : 0.0;
 }
 
+namespace {
+// The first candidate object pose (heights `iz` outer, forward steps `ix` inner) whose holding
+// wrists are all within `frac` of the arm's reach from `sh`; if none is, the closest one.
+template <class Candidate>
+Pose first_within_reach(MotionCtx& c, const std::array<Vector3d, 2>& sh, int nz, int nx, double frac,
+                        Candidate&& candidate) {
+  Pose best;
+  double best_excess = 1e9;
+  for (int iz = 0; iz <= nz; ++iz)
+    for (int ix = 0; ix <= nx; ++ix) {
+      const std::optional<Pose> obj = candidate(iz, ix);
+      if (!obj) continue;
+      const double excess = reach_excess(c, sh, *obj, c.hio, frac);
+      if (excess <= 0) return *obj;
+      if (excess < best_excess) {
+        best_excess = excess;
+        best = *obj;
+      }
+    }
+  return best;
+}
+}  // namespace
+
 Pose carry_front_pose(MotionCtx& c) {
   ScriptBuilder& b = c.b;
   const UpperKey st = b.standing();
@@ -171,22 +194,12 @@ Pose carry_front_pose(MotionCtx& c) {
   double gz = 0;
   for (int s = 0; s < 2; ++s)
     if (c.hio[s]) gz = std::max(gz, c.hio[s]->position.z());
-  Pose best;
-  double best_excess = 1e9;
   const double fwd0 = body_radius(b.rig()) + 0.06 + depth + c.slack;
-  for (int iz = 0; iz <= 12; ++iz)
-    for (int ix = 0; ix <= 4; ++ix) {
-      const double z = st.pelvis.z() + 0.05 + 0.035 * iz - gz;
-      if (z < 0.08) continue;
-      const Pose obj = H * stance_object(fwd0 + 0.03 * ix, side, z, c.spin);
-      const double excess = reach_excess(c, sh, obj, c.hio, 0.9);
-      if (excess <= 0) return obj;
-      if (excess < best_excess) {
-        best_excess = excess;
-        best = obj;
-      }
-    }
-  return best;
+  return first_within_reach(c, sh, 12, 4, 0.9, [&](int iz, int ix) -> std::optional<Pose> {
+    const double z = st.pelvis.z() + 0.05 + 0.035 * iz - gz;
+    if (z < 0.08) return std::nullopt;
+    return H * stance_object(fwd0 + 0.03 * ix, side, z, c.spin);
+  });
 }
 
 void start_held(MotionCtx& c, const Pose& obj, const std::array<std::optional<Pose>, 2>& hio) {
@@ -296,9 +309,46 @@ void stand_up(MotionCtx& c) {
   b.key(0.5);
 }
 
-void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
+std::array<std::optional<Pose>, 2> side_carry_hands(MotionCtx& c) {
+  // The rim of the wall nearest the body: a ray straight down just inside the object's
+  // footprint on the body's side finds it (the wall's top for a bin, the rim's torus for a tub).
+  const double s = c.dom == kLeft ? 1.0 : -1.0;
+  const Vector3d he = c.obj.half_extent;
+  const Vector3d from(0.0, -s * (he.y() - 0.006), he.z() + 0.1);
+  auto hit = ray_hit(c.obj, Pose{}, from, -Vector3d::UnitZ(), he.z() + 0.2);
+  if (!hit) throw BisectorError("synthetic side carry: no rim under the hand on " + c.obj.name);
+  hit->fingers = Vector3d::UnitX();
+  std::array<std::optional<Pose>, 2> hio;
+  hio[c.dom] = hand_in_object(*hit, c.dom, c.b.rig());
+  return hio;
+}
+
+double side_carry_offset(MotionCtx& c) {
+  const RigConfig& rig = c.b.rig();
+  const double s = c.dom == kLeft ? 1.0 : -1.0;
+  // The near wall a hand's width outside the thigh; the object's origin half its width further.
+  const double inner = rig.skeleton.hip_half_width + rig.bone(Bone::left_thigh).radius + 0.05 + c.slack;
+  return s * (inner + c.obj.half_extent.y());
+}
+
+Pose carry_side_pose(MotionCtx& c) {
   ScriptBuilder& b = c.b;
-  const auto hio = grasp_hands(c, two);
+  const UpperKey st = b.standing();
+  const Pose H = b.heading_frame();
+  const auto sh = shoulders(c, st);
+  const double side = side_carry_offset(c);
+  // Lowest first: the first height the hand reaches is the arm hanging almost straight.
+  return first_within_reach(c, sh, 40, 3, 0.97, [&](int iz, int ix) -> std::optional<Pose> {
+    return H * stance_object(0.02 + 0.04 * ix, side, 0.05 + 0.02 * iz, 0.0);
+  });
+}
+
+void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
+  do_pick_with(c, grasp_hands(c, two), lift_to_carry ? carry_front_pose : nullptr);
+}
+
+void do_pick_with(MotionCtx& c, const std::array<std::optional<Pose>, 2>& hio, Pose (*carry_pose)(MotionCtx&)) {
+  ScriptBuilder& b = c.b;
   std::vector<std::pair<int, Pose>> targets;
   for (int s = 0; s < 2; ++s)
     if (hio[s]) targets.push_back({s, c.obj_world * *hio[s]});
@@ -314,8 +364,8 @@ void do_pick(MotionCtx& c, bool two, bool lift_to_carry) {
   b.key(0.3);
   b.hold(0.12);
   attach(c, hio);
-  if (!lift_to_carry) return;
-  const Pose carry = carry_front_pose(c);
+  if (!carry_pose) return;
+  const Pose carry = carry_pose(c);
   UpperKey st = b.standing();
   st.hand = b.pose().hand;
   b.pose() = st;

@@ -12,6 +12,11 @@ TEST_CASE("bundled pipeline config has the paper's constants") {
   CHECK(c.feature.levels == 4);
   CHECK(c.feature.w1 == 0.05);
   CHECK(c.feature.w2 == 0.95);
+  // Not the paper's: the extended feature's position term (0 would be eq. 5 alone).
+  CHECK(c.feature.w3 == 0.02);
+  auto paper = parse_pipeline_config("[feature]\nw3 = 0\n", "p.toml");
+  REQUIRE(paper.ok());
+  CHECK(paper->feature.w3 == 0.0);
   // Not the paper's 0.15: our d_multi runs smaller than the paper's, and 0.15 leaves 2-4
   // key-frames per clip where the paper shows 5-6 (Fig. 9); 0.05 gives 2-8, 4.3 on average
   // (docs/online.md).
@@ -20,9 +25,9 @@ TEST_CASE("bundled pipeline config has the paper's constants") {
 }
 
 TEST_CASE("pipeline config errors name the key") {
-  auto bad_key = parse_pipeline_config("[feature]\nw3 = 1.0\n", "p.toml");
+  auto bad_key = parse_pipeline_config("[feature]\nw4 = 1.0\n", "p.toml");
   REQUIRE_FALSE(bad_key.ok());
-  CHECK(bad_key.error().to_string().find("feature.w3") != std::string::npos);
+  CHECK(bad_key.error().to_string().find("feature.w4") != std::string::npos);
   CHECK(bad_key.error().line == 2u);
 
   auto bad_range = parse_pipeline_config("[feature]\nlevels = 9\n", "p.toml");

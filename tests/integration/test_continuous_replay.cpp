@@ -50,6 +50,30 @@ TEST_CASE("a continuous session replayed through the live pipeline: its interact
   REQUIRE(setup.ok());
   const auto& thresholds = setup->thresholds;
   for (const char* c : {"pick_up", "put_down", "hold", "step_over"}) CHECK(thresholds.count(c));
+  {
+    // Stored thresholds belong to the frame distance they were made with: loaded again they are
+    // the database's; under the paper's eq. 5 alone (w3 = 0) they are computed anew, and smaller
+    // (the position term only adds); back under the default, recomputed again.
+    auto again = recognizer::load_recognizer(dir + "/interactions.db", cfg, "box");
+    REQUIRE(again.ok());
+    CHECK(again->threshold_origin == "database");
+    CHECK(again->thresholds == thresholds);
+    PipelineConfig paper = cfg;
+    paper.feature.w3 = 0.0;
+    auto eq5 = recognizer::load_recognizer(dir + "/interactions.db", paper, "box");
+    REQUIRE(eq5.ok());
+    CHECK(eq5->threshold_origin == "computed and stored");
+    int smaller = 0;
+    for (const auto& [label, v] : eq5->thresholds) {
+      CHECK(v <= thresholds.at(label));
+      smaller += v < thresholds.at(label);
+    }
+    CHECK(smaller > 0);
+    auto back = recognizer::load_recognizer(dir + "/interactions.db", cfg, "box");
+    REQUIRE(back.ok());
+    CHECK(back->threshold_origin == "computed and stored");
+    for (const auto& [label, v] : back->thresholds) CHECK(v == Approx(thresholds.at(label)));
+  }
 
   synth::ContinuousOptions co;
   co.seed = 11;

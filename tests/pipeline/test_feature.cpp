@@ -96,8 +96,12 @@ TEST_CASE("features are normalised per level and distances stay in range", "[fea
   CHECK(dm <= 0.6057);
   CHECK(d_pfh(a, b) > 0.0);
   CHECK(d_pfh(a, b) <= 2.0 / 125);
-  CHECK(frame_distance(a, b, cfg.feature) ==
+  CHECK(paper_frame_distance(a, b, cfg.feature) ==
         Approx(cfg.feature.w1 * dm + cfg.feature.w2 * d_pfh(a, b)));
+  REQUIRE(a.object_in_body_valid);
+  REQUIRE(b.object_in_body_valid);
+  CHECK(frame_distance(a, b, cfg.feature) ==
+        Approx(cfg.feature.w1 * dm + cfg.feature.w2 * d_pfh(a, b) + cfg.feature.w3 * d_pos(a, b)));
 
   PipelineConfig raw = cfg;
   raw.feature.normalisation = "none";
@@ -178,6 +182,11 @@ TEST_CASE("a mirrored scene gives the mirrored feature", "[feature]") {
   // The PFH points are drawn in ridge order, which mirroring changes: equal in distribution.
   CHECK(d_pfh(am, b) < 0.3 * d_pfh(a, b) + 1e-4);
   CHECK(d_multi(am, b, cfg.feature) < 1e-3);
+  // The object's body-relative position mirrors with it (the torso's +X is the body's left).
+  REQUIRE(a.object_in_body_valid);
+  CHECK(std::fabs(a.object_in_body[0]) > 0.01f);
+  CHECK(d_pos(am, b) < 1e-4);
+  CHECK(d_pos(a, b) > 1.9 * std::fabs(a.object_in_body[0]) - 1e-4);
 }
 
 TEST_CASE("culled and full input give the same feature on real frames", "[feature][real]") {

@@ -61,11 +61,18 @@ TEST_CASE("ours: the flat distances are the pipeline's d_multi, d_pfh and eq. 5"
   const auto pfh = make_method("pfh", cfg);
   std::mt19937 rng(1);
   for (int t = 0; t < 50; ++t) {
-    const auto a = random_feature(rng), b = random_feature(rng);
+    auto a = random_feature(rng), b = random_feature(rng);
+    // The paper's methods ignore the object's position, even where it is known.
+    if (t % 2) {
+      a.object_in_body = {0.3f, -0.1f, 0.2f * static_cast<float>(t)};
+      a.object_in_body_valid = b.object_in_body_valid = true;
+    }
     const RigFrame rf;
     const auto ma = both->compute(rf, RigConfig{}, &a), mb = both->compute(rf, RigConfig{}, &b);
     CHECK(both->distance(ma.flat.data(), mb.flat.data()) ==
-          Approx(pipeline::frame_distance(a, b, cfg.feature)).epsilon(1e-5));
+          Approx(pipeline::paper_frame_distance(a, b, cfg.feature)).epsilon(1e-5));
+    CHECK(pipeline::paper_frame_distance(a, b, cfg.feature) ==
+          Approx(cfg.feature.w1 * pipeline::d_multi(a, b, cfg.feature) + cfg.feature.w2 * pipeline::d_pfh(a, b)));
     CHECK(both->keyframe_distance(ma.flat.data(), mb.flat.data()) ==
           Approx(pipeline::d_multi(a, b, cfg.feature)).epsilon(1e-5));
     const auto xa = multi->compute(rf, RigConfig{}, &a), xb = multi->compute(rf, RigConfig{}, &b);
@@ -201,8 +208,9 @@ TEST_CASE("method names", "[methods]") {
   CHECK_THROWS_AS(make_method("nope", PipelineConfig{}), BisectorError);
 }
 
-TEST_CASE("extended: multi_pfh_rel is eq. 5 plus 0.02 x the L1 of the object's body-relative position", "[methods]") {
+TEST_CASE("extended: multi_pfh_rel is the recognizer's frame distance, eq. 5 plus w3 x the L1 of the object's body-relative position", "[methods]") {
   const PipelineConfig cfg;
+  REQUIRE(cfg.feature.w3 == 0.02);  // the default (docs/methods.md)
   const auto rel = make_method("multi_pfh_rel", cfg);
   const auto paper = make_method("multi_pfh", cfg);
   REQUIRE(rel->dim() == paper->dim() + 3);
@@ -218,14 +226,28 @@ TEST_CASE("extended: multi_pfh_rel is eq. 5 plus 0.02 x the L1 of the object's b
                       std::abs(a.object_in_body[1] - b.object_in_body[1]) +
                       std::abs(a.object_in_body[2] - b.object_in_body[2]);
     CHECK(rel->distance(fa.flat.data(), fb.flat.data()) ==
-          Approx(pipeline::frame_distance(a, b, cfg.feature) + 0.02 * l1).epsilon(1e-5));
+          Approx(pipeline::paper_frame_distance(a, b, cfg.feature) + 0.02 * l1).epsilon(1e-5));
+    CHECK(rel->distance(fa.flat.data(), fb.flat.data()) ==
+          Approx(pipeline::frame_distance(a, b, cfg.feature)).epsilon(1e-5));
+    CHECK(pipeline::d_pos(a, b) == Approx(l1));
     // Key-frames as MULTI+PFH: d_multi only.
     CHECK(rel->keyframe_distance(fa.flat.data(), fb.flat.data()) ==
           Approx(pipeline::d_multi(a, b, cfg.feature)).epsilon(1e-5));
   }
-  // A frame without the position is not a valid frame of this method.
-  auto c = random_feature(rng);
+  // A frame without the position is not a valid frame of this method, and the recognizer's
+  // distance leaves the term out where either frame lacks it.
+  auto c = random_feature(rng), d = random_feature(rng);
   CHECK_FALSE(rel->compute(RigFrame{}, RigConfig{}, &c).valid);
+  d.object_in_body = {1.0f, 1.0f, 1.0f};
+  d.object_in_body_valid = true;
+  CHECK(pipeline::d_pos(c, d) == 0.0);
+  CHECK(pipeline::frame_distance(c, d, cfg.feature) == pipeline::paper_frame_distance(c, d, cfg.feature));
+  // w3 = 0 is the paper's eq. 5.
+  PipelineConfig paper_cfg = cfg;
+  paper_cfg.feature.w3 = 0.0;
+  c.object_in_body_valid = true;
+  CHECK(pipeline::frame_distance(c, d, paper_cfg.feature) == pipeline::paper_frame_distance(c, d, cfg.feature));
+  CHECK(pipeline::frame_distance(c, d, cfg.feature) > pipeline::paper_frame_distance(c, d, cfg.feature));
 }
 
 TEST_CASE("IBS feature blobs carry the object's position (version 2) and read version 1", "[methods]") {

@@ -254,6 +254,51 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
   CHECK(fingerprints.size() == 185);
 }
 
+TEST_CASE("synth: bins are also carried at the side in one hand, picked up and put down beside the foot") {
+  // The one-handed side carry of real captures (CMU 143_10): the dominant hand on the near
+  // rim, the bin hanging beside the thigh, outside the hip, below the pelvis.
+  const auto specs = default_dataset_specs(1, 185, 20.0);
+  std::set<std::string> seen;
+  for (const auto& spec : specs) {
+    if (spec.variant != "carry_side" && spec.variant != "pick_side" && spec.variant != "put_side") continue;
+    INFO(spec.id << " " << spec.object << " " << spec.variant);
+    CHECK((spec.object == "small_bin" || spec.object == "large_bin"));
+    seen.insert(spec.variant);
+    const SynthClip clip = simulate_clip(spec);
+    const RigConfig& rig = clip.session.rig;
+    const int dom = spec.subject.left_handed ? 0 : 1;  // 0 left, 1 right
+    const Bone hand = dom == 0 ? Bone::left_hand : Bone::right_hand;
+    const double side = dom == 0 ? 1.0 : -1.0;       // the torso frame's +X is the body's left
+    int held = 0;
+    for (const FrameTruth& f : clip.truth) {
+      if (f.state != ObjectState::held) continue;
+      ++held;
+      // One hand holds it.
+      CHECK(f.holders == (1u << static_cast<int>(hand)));
+    }
+    REQUIRE(held > 0);
+    // While held and the body upright (the carry, or the moment before the put-down starts
+    // and after the pick-up ends): beside the dominant hip, lower than the pelvis.
+    const FrameTruth& f = spec.variant == "pick_side" ? clip.truth.back() : clip.truth.front();
+    REQUIRE(f.state == ObjectState::held);
+    const Pose& torso = f.bones[static_cast<int>(Bone::torso)];
+    const Eigen::Vector3d c = torso.inverse().apply(f.object.apply(Eigen::Vector3d(0, 0, object_model(spec.object).half_extent.z() / 2)));
+    // Torso frame: +Y up, +Z anterior, +X the body's left.
+    CHECK(side * c.x() > rig.skeleton.hip_half_width + object_model(spec.object).half_extent.y());
+    CHECK(c.y() < 0.0);
+    CHECK(std::fabs(c.z()) < 0.25);
+    // Resting on the floor beside the foot before a pick-up and after a put-down.
+    const FrameTruth& rest = spec.variant == "pick_side" ? clip.truth.front() : clip.truth.back();
+    if (spec.variant != "carry_side") {
+      CHECK(rest.state == ObjectState::rest);
+      CHECK(std::fabs(rest.object.position.z()) < 1e-6);
+    }
+    CHECK(clip.max_grip_miss < 0.01);
+    CHECK(clip.max_penetration < 0.02);
+  }
+  CHECK(seen == std::set<std::string>{"carry_side", "pick_side", "put_side"});
+}
+
 TEST_CASE("synth: same seed, same bytes; threads do not matter; default rate on disk") {
   const std::string base = std::string(BISECTOR_TEST_TMP) + "/synth_det";
   std::filesystem::remove_all(base);

@@ -1,5 +1,6 @@
 // The per-frame interaction feature of the paper (§3.3-3.4): the multi-resolution vectors V^r,
-// the PFH of the IBS, and the frame distance d = w1 d_multi + w2 d_PFH (eq. 4, 5).
+// the PFH of the IBS, and the frame distance d = w1 d_multi + w2 d_PFH (eq. 4, 5), plus the
+// extended feature's position term w3 d_pos (FeatureConfig::w3).
 #pragma once
 
 #include <bisector/pipeline/body_model.h>
@@ -92,8 +93,13 @@ FrameFeature mirror_feature(const FrameFeature& f);
 double d_multi(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg);
 /// d_PFH: L1 distance of the two histograms divided by the 125 bins.
 double d_pfh(const FrameFeature& a, const FrameFeature& b);
-/// d (eq. 5) = w1 * d_multi + w2 * d_PFH.
+/// d_pos: L1 distance of the two object_in_body positions (body sizes); 0 unless both are valid.
+double d_pos(const FrameFeature& a, const FrameFeature& b);
+/// The recognizer's frame distance d = w1 * d_multi + w2 * d_PFH + w3 * d_pos: the paper's
+/// eq. 5 plus the extended feature's position term (cfg.w3 = 0: eq. 5 exactly).
 double frame_distance(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg);
+/// The paper's eq. 5 alone: w1 * d_multi + w2 * d_PFH, whatever cfg.w3 says.
+double paper_frame_distance(const FrameFeature& a, const FrameFeature& b, const FeatureConfig& cfg);
 
 /// Turns RigFrames into FrameFeatures for one rig (body sizes) and its object mesh.
 /// Construction samples the body and the object once (throws BisectorError if the mesh

@@ -72,9 +72,13 @@ class FeatureMethod {
   virtual std::vector<float> flatten(const pipeline::FrameFeature& f) const;
 };
 
-/// Every method name, ours first: multi_pfh, multi, pfh, pos, rela_coor, rela_dis, rela_trans.
+/// Every method name, ours first: multi_pfh, multi, pfh, multi_pfh_rel, then the baselines pos,
+/// rela_coor, rela_dis, rela_trans.
 const std::vector<std::string>& method_names();
-inline constexpr std::string_view kDefaultMethod = "multi_pfh";
+/// The default of query and the Python module: the extended feature, whose frame distance is the
+/// live recognizer's (pipeline::frame_distance with FeatureConfig::w3). The paper's MULTI+PFH is
+/// "multi_pfh" (docs/methods.md, docs/real-motion.md).
+inline constexpr std::string_view kDefaultMethod = "multi_pfh_rel";
 /// The method `name` for pipeline config `cfg`; throws BisectorError naming the known methods.
 std::unique_ptr<FeatureMethod> make_method(std::string_view name, const PipelineConfig& cfg);
 /// Parses "a,b,c" (or "all") into method names; throws BisectorError on an unknown name.
