@@ -23,6 +23,7 @@ struct EvalArgs {
   std::string config;
   std::string queries;  // another database whose clips are the queries
   std::string group;    // leave-one-group-out: subject, session
+  bool same_object = false;  // rank only clips of the query's object
 };
 
 std::vector<recognizer::Sequence> sequences(const recognizer::FeatureMethod& method,
@@ -99,8 +100,11 @@ void run_eval(const EvalArgs& a) {
       for (const auto& r : *qrecs) qlabels.push_back(r.label);
       const auto d = recognizer::cross_distance_matrix(*method, qseqs, seqs, cfg.dtw.window_fraction,
                                                        a.threads);
-      auto res = recognizer::evaluate_retrieval(name, d, qlabels, labels,
-                                                [](size_t, size_t) { return false; });
+      std::vector<std::string> qobjects;
+      for (const auto& r : *qrecs) qobjects.push_back(r.object);
+      auto res = recognizer::evaluate_retrieval(name, d, qlabels, labels, [&](size_t q, size_t j) {
+        return a.same_object && qobjects[q] != (*recs)[j].object;
+      });
       print_result(res, 0.0, empty);
       results.push_back(std::move(res));
       continue;
@@ -112,8 +116,14 @@ void run_eval(const EvalArgs& a) {
       if (!g) throw BisectorError(g.error());
       groups = std::move(*g);
     }
-    auto res = groups.empty() ? recognizer::evaluate_distances(name, d, labels)
-                              : recognizer::evaluate_distances_grouped(name, d, labels, groups);
+    auto res = a.same_object
+                   ? recognizer::evaluate_retrieval(name, d, labels, labels,
+                                                    [&](size_t q, size_t j) {
+                                                      return q == j || (*recs)[q].object != (*recs)[j].object ||
+                                                             (!groups.empty() && groups[q] == groups[j]);
+                                                    })
+               : groups.empty() ? recognizer::evaluate_distances(name, d, labels)
+                                : recognizer::evaluate_distances_grouped(name, d, labels, groups);
     // Separation: mean distance between clips of different classes over the mean within a
     // class (the four classes only); > 1 means classes are apart.
     double intra = 0, inter = 0;
@@ -136,13 +146,15 @@ void run_eval(const EvalArgs& a) {
   }
   if (auto st = recognizer::write_pr_plot(a.out + "/pr.png", results); !st.ok())
     throw BisectorError(st.error());
+  const std::string scope = a.same_object ? " Only clips of the query's object are ranked (--same-object)." : "";
   const std::string note =
-      !a.queries.empty()
+      (!a.queries.empty()
           ? "Queries: every clip of " + a.queries + " of pick_up, put_down, hold and step_over, "
                 "ranked against every clip of " + a.db + " (\"other\" clips are distractors)."
           : "Database: " + a.db +
                 (a.group.empty() ? ". Leave-one-out" : ". Leave-one-" + a.group + "-out (a query never sees a clip of its own " + a.group + ")") +
-                " over every clip of pick_up, put_down, hold and step_over; \"other\" clips are distractors.";
+                " over every clip of pick_up, put_down, hold and step_over; \"other\" clips are distractors.") +
+      scope;
   if (auto st = recognizer::write_eval_summary(a.out, results, note); !st.ok())
     throw BisectorError(st.error());
   std::printf("wrote %s/{summary.md,summary.json,pr.png,matrix-*.png}\n", a.out.c_str());
@@ -171,6 +183,9 @@ void register_eval(CLI::App& app) {
   cmd->add_option("--group", a->group,
                   "Leave-one-group-out instead of leave-one-out: 'subject' (a query never sees a "
                   "clip of its own subject, from the session files' metadata) or 'session'");
+  cmd->add_flag("--same-object", a->same_object,
+                "Rank only the clips of the query's object, as the live recognizer matches only the "
+                "templates of the rig's object (with --queries: the query's object in its database)");
   cmd->callback([a] { run_eval(*a); });
 }
 

@@ -23,7 +23,7 @@ void register_synth(CLI::App& app) {
     int clips = 185, sessions = 1, interactions = 6, threads = 2;
     double rate = 120.0;
     bool continuous = false;
-    bool no_shape = false, no_sensor = false;
+    bool no_shape = false, no_sensor = false, side_carry = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* cmd = app.add_subcommand(
@@ -66,6 +66,10 @@ void register_synth(CLI::App& app) {
                 "No sensor slip (8 mm / 2 deg per axis off the calibrated offsets), no distortion "
                 "growing with range beyond 1 m from the transmitter (4 mm / 0.5 deg per m^2), no "
                 "host-time jitter (0.5 ms): only noise, dropouts and distortion episodes");
+  cmd->add_flag("--side-carry", o->side_carry,
+                "Bins are also picked up, carried and put down at the side in one hand, like a "
+                "toolbox (the real one-handed carry of CMU 143_10); off by default (measured in "
+                "docs/real-motion.md)");
   cmd->add_option("--preview", o->preview,
                   "Also draw PNG previews into this directory: the first clip of every class "
                   "(or every continuous session), a few frames side by side");
@@ -86,7 +90,7 @@ void register_synth(CLI::App& app) {
       co.interactions = o->interactions;
       co.rate = o->rate;
       co.object = o->object;
-      co.variation = {!o->no_shape, !o->no_sensor};
+      co.variation = {!o->no_shape, !o->no_sensor, o->side_carry};
       const auto paths = synth::generate_continuous(o->out, co);
       for (const auto& p : paths) std::cout << p << "\n";
       if (!o->preview.empty()) {
@@ -106,7 +110,7 @@ void register_synth(CLI::App& app) {
     dopt.clips = o->clips;
     dopt.rate = o->rate;
     dopt.threads = o->threads;
-    dopt.variation = {!o->no_shape, !o->no_sensor};
+    dopt.variation = {!o->no_shape, !o->no_sensor, o->side_carry};
     int last = -1;
     const auto rep = synth::generate_dataset(o->out, dopt, [&](int done, int total) {
       if (done / 20 != last / 20 || done == total) {

@@ -35,7 +35,7 @@ class IbsMethod final : public FeatureMethod {
       << " body_samples_per_m2=" << cfg_.sampling.body_samples_per_m2
       << " object_samples=" << cfg_.sampling.object_samples << " seed=" << cfg_.sampling.seed
       << " keyframes=" << (parts_ == Parts::pfh ? "d_pfh" : "d_multi")
-      << (parts_ == Parts::both_rel ? " w3=" + std::to_string(f.w3) : std::string())
+      << (parts_ == Parts::both_rel ? " rel_weight=" + std::to_string(kPositionWeight) : std::string())
       << (keyframe_mode() == ThresholdMode::absolute ? ">" : ">rel:") << keyframe_threshold();
     return s.str();
   }
@@ -126,9 +126,8 @@ class IbsMethod final : public FeatureMethod {
         kf_w_[k] = parts_ == Parts::pfh ? dp : 0.0;  // ours: key-frames on d_multi only (§4.1)
       }
     if (parts_ == Parts::both_rel)
-      // multi_pfh_rel: the recognizer's frame distance, w3 * d_pos added (FeatureConfig::w3,
-      // chosen from the scales: see there). Key-frames: d_multi only.
-      for (int i = 0; i < 3; ++i, ++k) dist_w_[k] = cfg_.feature.w3;
+      // multi_pfh_rel: eq. 5 + kPositionWeight * d_pos (methods.h). Key-frames: d_multi only.
+      for (int i = 0; i < 3; ++i, ++k) dist_w_[k] = kPositionWeight;
   }
 
   std::string name_;

@@ -44,11 +44,11 @@ const std::vector<TableCell>& dataset_table() {
   return t;
 }
 
-std::vector<std::string> variants_for(const std::string& o, InteractionClass cls) {
+std::vector<std::string> variants_for(const std::string& o, InteractionClass cls, bool side_carry) {
   const bool small = o == "pistol" || o == "rifle" || o == "book" || o == "cup" || o == "ball" || o == "hat";
   // Bins are also carried at the side in one hand, like a toolbox (picked up beside the foot,
   // put down there): the carry of the real one-handed case (CMU 143_10, docs/real-motion.md).
-  const bool bin = o == "small_bin" || o == "large_bin";
+  const bool bin = side_carry && (o == "small_bin" || o == "large_bin");
   switch (cls) {
     case IC::pick_up:
       if (bin) return {"pick_floor", "pick_side"};
@@ -100,7 +100,7 @@ std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate, V
   };
   std::vector<Entry> base;
   for (const TableCell& c : dataset_table()) {
-    const auto vs = variants_for(c.object, c.cls);
+    const auto vs = variants_for(c.object, c.cls, variation.side_carry);
     for (int k = 0; k < c.count; ++k) base.push_back({c.object, c.cls, vs[k % vs.size()]});
   }
   // A small pool of subjects, as in a lab.

@@ -12,11 +12,11 @@ TEST_CASE("bundled pipeline config has the paper's constants") {
   CHECK(c.feature.levels == 4);
   CHECK(c.feature.w1 == 0.05);
   CHECK(c.feature.w2 == 0.95);
-  // Not the paper's: the extended feature's position term (0 would be eq. 5 alone).
-  CHECK(c.feature.w3 == 0.02);
-  auto paper = parse_pipeline_config("[feature]\nw3 = 0\n", "p.toml");
-  REQUIRE(paper.ok());
-  CHECK(paper->feature.w3 == 0.0);
+  // The live recognizer's distance is eq. 5; the extended feature's position term is a switch.
+  CHECK(c.feature.w3 == 0.0);
+  auto ext = parse_pipeline_config("[feature]\nw3 = 0.02\n", "p.toml");
+  REQUIRE(ext.ok());
+  CHECK(ext->feature.w3 == 0.02);
   // Not the paper's 0.15: our d_multi runs smaller than the paper's, and 0.15 leaves 2-4
   // key-frames per clip where the paper shows 5-6 (Fig. 9); 0.05 gives 2-8, 4.3 on average
   // (docs/online.md).

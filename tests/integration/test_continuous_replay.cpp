@@ -5,6 +5,7 @@
 #include <bisector/pipeline/frame_assembly.h>
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
+#include <bisector/recognizer/methods.h>
 #include <bisector/recognizer/online_eval.h>
 #include <bisector/recognizer/online_pipeline.h>
 #include <bisector/recognizer/online_setup.h>
@@ -52,23 +53,23 @@ TEST_CASE("a continuous session replayed through the live pipeline: its interact
   for (const char* c : {"pick_up", "put_down", "hold", "step_over"}) CHECK(thresholds.count(c));
   {
     // Stored thresholds belong to the frame distance they were made with: loaded again they are
-    // the database's; under the paper's eq. 5 alone (w3 = 0) they are computed anew, and smaller
-    // (the position term only adds); back under the default, recomputed again.
+    // the database's; with the extended feature's position term (w3) they are computed anew, and
+    // larger (the term only adds); back under the default, recomputed again.
     auto again = recognizer::load_recognizer(dir + "/interactions.db", cfg, "box");
     REQUIRE(again.ok());
     CHECK(again->threshold_origin == "database");
     CHECK(again->thresholds == thresholds);
-    PipelineConfig paper = cfg;
-    paper.feature.w3 = 0.0;
-    auto eq5 = recognizer::load_recognizer(dir + "/interactions.db", paper, "box");
-    REQUIRE(eq5.ok());
-    CHECK(eq5->threshold_origin == "computed and stored");
-    int smaller = 0;
-    for (const auto& [label, v] : eq5->thresholds) {
-      CHECK(v <= thresholds.at(label));
-      smaller += v < thresholds.at(label);
+    PipelineConfig extended = cfg;
+    extended.feature.w3 = recognizer::kPositionWeight;
+    auto ext = recognizer::load_recognizer(dir + "/interactions.db", extended, "box");
+    REQUIRE(ext.ok());
+    CHECK(ext->threshold_origin == "computed and stored");
+    int larger = 0;
+    for (const auto& [label, v] : ext->thresholds) {
+      CHECK(v >= thresholds.at(label));
+      larger += v > thresholds.at(label);
     }
-    CHECK(smaller > 0);
+    CHECK(larger > 0);
     auto back = recognizer::load_recognizer(dir + "/interactions.db", cfg, "box");
     REQUIRE(back.ok());
     CHECK(back->threshold_origin == "computed and stored");

@@ -36,11 +36,11 @@ def cli():
 @pytest.fixture(scope="session")
 def dataset(tmp_path_factory):
     """5 synthetic clips at 30 Hz (the same as tests/apps/test_cli_info.cpp) and their
-    multi_pfh database indexed at 5 Hz: (clip directory, sorted session paths, database)."""
+    multi_pfh and multi_pfh_rel (the default) database indexed at 5 Hz: (clip directory, sorted session paths, database)."""
     d = tmp_path_factory.mktemp("dataset")
     run_cli("synth", "--out", d, "--clips", 5, "--rate", 30, "--seed", 3, "--threads", 2)
     db = d / "interactions.db"
-    run_cli("index", d, "-o", db, "--methods", "multi_pfh", "--rate", 5, "--threads", 2)
+    run_cli("index", d, "-o", db, "--methods", "multi_pfh,multi_pfh_rel", "--rate", 5, "--threads", 2)
     sessions = sorted(p for p in d.rglob("*.bsn"))
     assert len(sessions) == 5, sessions
     return d, sessions, db

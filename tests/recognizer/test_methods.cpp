@@ -208,9 +208,12 @@ TEST_CASE("method names", "[methods]") {
   CHECK_THROWS_AS(make_method("nope", PipelineConfig{}), BisectorError);
 }
 
-TEST_CASE("extended: multi_pfh_rel is the recognizer's frame distance, eq. 5 plus w3 x the L1 of the object's body-relative position", "[methods]") {
-  const PipelineConfig cfg;
-  REQUIRE(cfg.feature.w3 == 0.02);  // the default (docs/methods.md)
+TEST_CASE("extended: multi_pfh_rel is eq. 5 plus 0.02 x the L1 of the object's body-relative position", "[methods]") {
+  PipelineConfig cfg;
+  CHECK(kPositionWeight == 0.02);
+  CHECK(cfg.feature.w3 == 0.0);  // the live recognizer's default: the paper's eq. 5
+  // What the live recognizer computes with w3 = kPositionWeight.
+  cfg.feature.w3 = kPositionWeight;
   const auto rel = make_method("multi_pfh_rel", cfg);
   const auto paper = make_method("multi_pfh", cfg);
   REQUIRE(rel->dim() == paper->dim() + 3);
@@ -242,12 +245,15 @@ TEST_CASE("extended: multi_pfh_rel is the recognizer's frame distance, eq. 5 plu
   d.object_in_body_valid = true;
   CHECK(pipeline::d_pos(c, d) == 0.0);
   CHECK(pipeline::frame_distance(c, d, cfg.feature) == pipeline::paper_frame_distance(c, d, cfg.feature));
-  // w3 = 0 is the paper's eq. 5.
+  // w3 = 0 is the paper's eq. 5; and the method does not depend on it.
   PipelineConfig paper_cfg = cfg;
   paper_cfg.feature.w3 = 0.0;
   c.object_in_body_valid = true;
   CHECK(pipeline::frame_distance(c, d, paper_cfg.feature) == pipeline::paper_frame_distance(c, d, cfg.feature));
   CHECK(pipeline::frame_distance(c, d, cfg.feature) > pipeline::paper_frame_distance(c, d, cfg.feature));
+  const auto rel_paper = make_method("multi_pfh_rel", paper_cfg);
+  const auto fc = rel_paper->compute(RigFrame{}, RigConfig{}, &c), fd = rel_paper->compute(RigFrame{}, RigConfig{}, &d);
+  CHECK(rel_paper->distance(fc.flat.data(), fd.flat.data()) == Approx(pipeline::frame_distance(c, d, cfg.feature)).epsilon(1e-5));
 }
 
 TEST_CASE("IBS feature blobs carry the object's position (version 2) and read version 1", "[methods]") {

@@ -146,7 +146,7 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
   // Bodies vary as by default (shape variation on); the sensors without their slip and range
   // distortion, so that the readings can be held to the noise model (the sensor variation has
   // its own test below; it changes readings only, never the true motion checked here).
-  const auto specs = default_dataset_specs(1, 185, 20.0, Variation{true, false});
+  const auto specs = default_dataset_specs(1, 185, 20.0, Variation{true, false, false});
   std::set<std::string> fingerprints;
   double worst_joint = 0, worst_foot = 0, worst_rest = 0;
   std::vector<Worst> holds, pens, misses, floors;
@@ -254,10 +254,15 @@ TEST_CASE("synth: every clip of the dataset is physically plausible (20 Hz)") {
   CHECK(fingerprints.size() == 185);
 }
 
-TEST_CASE("synth: bins are also carried at the side in one hand, picked up and put down beside the foot") {
+TEST_CASE("synth: with --side-carry, bins are also carried at the side in one hand, picked up and put down beside the foot") {
   // The one-handed side carry of real captures (CMU 143_10): the dominant hand on the near
-  // rim, the bin hanging beside the thigh, outside the hip, below the pelvis.
-  const auto specs = default_dataset_specs(1, 185, 20.0);
+  // rim, the bin hanging beside the thigh, outside the hip, below the pelvis. A switch, off by
+  // default.
+  for (const auto& spec : default_dataset_specs(1, 185, 20.0))
+    CHECK(spec.variant.find("_side") == std::string::npos);
+  Variation with_side;
+  with_side.side_carry = true;
+  const auto specs = default_dataset_specs(1, 185, 20.0, with_side);
   std::set<std::string> seen;
   for (const auto& spec : specs) {
     if (spec.variant != "carry_side" && spec.variant != "pick_side" && spec.variant != "put_side") continue;

@@ -31,11 +31,11 @@ struct FeatureConfig {
   double w1 = 0.05;                 ///< weight of d_multi in d (paper eq. 5)
   double w2 = 0.95;                 ///< weight of d_PFH in d
   /// Weight of d_pos, the L1 distance of the object's body-relative positions (in body sizes),
-  /// in the recognizer's frame distance: d = w1 d_multi + w2 d_PFH + w3 d_pos. Not in the paper
-  /// (0 gives its eq. 5 exactly); the default is the extended feature that real motion needed
-  /// (docs/real-motion.md). Moving the object by a quarter of the body's size (about 0.2 m)
-  /// costs 0.005, a quarter of the median eq.-5 distance between synthetic frames.
-  double w3 = 0.02;
+  /// in the live recognizer's frame distance: d = w1 d_multi + w2 d_PFH + w3 d_pos. Not in the
+  /// paper: 0 (the default) is its eq. 5; recognizer::kPositionWeight (0.02) runs the live
+  /// recognizer on the extended method's distance (multi_pfh_rel), which retrieves real motion
+  /// better but recognised it worse online (docs/real-motion.md).
+  double w3 = 0.0;
   int pfh_samples = 1000;           ///< points sampled on the IBS for its PFH
 };
 

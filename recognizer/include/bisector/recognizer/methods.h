@@ -75,14 +75,20 @@ class FeatureMethod {
 /// Every method name, ours first: multi_pfh, multi, pfh, multi_pfh_rel, then the baselines pos,
 /// rela_coor, rela_dis, rela_trans.
 const std::vector<std::string>& method_names();
-/// The default of query and the Python module: the extended feature, whose frame distance is the
-/// live recognizer's (pipeline::frame_distance with FeatureConfig::w3). The paper's MULTI+PFH is
-/// "multi_pfh" (docs/methods.md, docs/real-motion.md).
+/// The default of query and the Python module: the extended feature multi_pfh_rel, the best
+/// retrieval of real motion (docs/real-motion.md). The paper's MULTI+PFH is "multi_pfh".
 inline constexpr std::string_view kDefaultMethod = "multi_pfh_rel";
 /// The method `name` for pipeline config `cfg`; throws BisectorError naming the known methods.
 std::unique_ptr<FeatureMethod> make_method(std::string_view name, const PipelineConfig& cfg);
 /// Parses "a,b,c" (or "all") into method names; throws BisectorError on an unknown name.
 std::vector<std::string> parse_method_list(const std::string& list);
+
+/// multi_pfh_rel's weight of d_pos (the object's body-relative position, L1 in body sizes)
+/// beside eq. 5. Chosen from the scales, not from the real-motion results: moving the object by
+/// a quarter of the body's size (about 0.2 m) costs 0.005, a quarter of the median eq.-5
+/// distance between frames of the synthetic dataset (0.020, bench_feature). FeatureConfig::w3
+/// set to it gives the live recognizer the same frame distance.
+inline constexpr double kPositionWeight = 0.02;
 
 /// Key-frame threshold of the baselines and PFH alone, relative to the clip's first pair
 /// distance: their distances have other units than d_multi, so the paper's absolute 0.15

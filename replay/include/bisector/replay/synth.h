@@ -62,6 +62,11 @@ inline constexpr double kGirthSigma = 0.08;
 struct Variation {
   bool shape = true;    ///< per-subject segment proportions and girth
   bool sensors = true;  ///< sensor slip, distortion growing with range, timing jitter
+  /// Bins also carried at the side in one hand (pick_side, carry_side, put_side, cycled with
+  /// the front carry). Off by default: on the real-motion benchmark it did not bring the real
+  /// side carry's clips to the top and it made the synthetic evaluation harder
+  /// (docs/real-motion.md).
+  bool side_carry = false;
 };
 /// SensorRealism with the `Variation::sensors` terms off (the generator before issue 13).
 SensorRealism without_sensor_variation(SensorRealism r);
@@ -115,7 +120,7 @@ struct TableCell {
 /// per-class counts (39 / 33 / 34 / 18 / 61), 185 in all.
 const std::vector<TableCell>& dataset_table();
 /// The motion variants a class offers for an object (cycled through by the dataset).
-std::vector<std::string> variants_for(const std::string& object, InteractionClass cls);
+std::vector<std::string> variants_for(const std::string& object, InteractionClass cls, bool side_carry = false);
 
 /// The clips of the default dataset: n = 185 gives exactly the table; fewer takes an evenly
 /// spread subset, more repeats the table with fresh parameters.
