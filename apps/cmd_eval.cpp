@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "cli_common.h"
 #include "commands.h"
 
 namespace bisector::apps {
@@ -58,12 +59,7 @@ void print_result(const recognizer::MethodResult& res, double sep, int empty) {
 }
 
 void run_eval(const EvalArgs& a) {
-  PipelineConfig cfg = default_pipeline_config();
-  if (!a.config.empty()) {
-    auto c = load_pipeline_config(a.config);
-    if (!c.ok()) throw BisectorError(c.error());
-    cfg = *c;
-  }
+  const PipelineConfig cfg = config_or_default(a.config);
   if (!a.queries.empty() && !a.group.empty())
     throw BisectorError("--queries and --group go separately: queries from another database are never "
                         "in the ranked one");

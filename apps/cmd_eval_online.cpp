@@ -1,4 +1,5 @@
 // `bisector eval-online`: the online recognizer scored over annotated continuous sessions.
+#include "cli_common.h"
 #include "commands.h"
 
 #include <bisector/recognizer/online_run.h>
@@ -185,22 +186,8 @@ void register_eval_online(CLI::App& app) {
                 "segment was missed or confused)");
   cmd->callback([a] {
     namespace fs = std::filesystem;
-    std::vector<std::string> files;
-    for (const auto& s : a->sessions) {
-      if (fs::is_directory(s)) {
-        for (const auto& e : fs::directory_iterator(s))
-          if (e.path().extension() == ".bsn") files.push_back(e.path().string());
-      } else {
-        files.push_back(s);
-      }
-    }
-    std::sort(files.begin(), files.end());
-    PipelineConfig cfg = default_pipeline_config();
-    if (!a->config.empty()) {
-      auto c = load_pipeline_config(a->config);
-      if (!c) throw BisectorError(c.error());
-      cfg = *c;
-    }
+    const std::vector<std::string> files = session_files(a->sessions, "eval-online");
+    PipelineConfig cfg = config_or_default(a->config);
     if (a->feature_rate > 0) cfg.live.feature_rate = a->feature_rate;
     if (a->threshold_scale > 0) cfg.recognizer.threshold_scale = a->threshold_scale;
     recognizer::OnlineScore total;

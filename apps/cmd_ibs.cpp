@@ -1,6 +1,7 @@
 // `bisector ibs SESSION:FRAME --out DIR`: the IBS of one recorded frame, for people to look
 // at — a PLY (MeshLab/Blender), a PNG drawn with Cairo from a fixed camera (as the paper's
 // Fig. 4) and the feature as JSON.
+#include "cli_common.h"
 #include "commands.h"
 
 #include <bisector/pipeline/feature.h>
@@ -241,11 +242,7 @@ void register_ibs(CLI::App& app) {
     } catch (const std::exception&) {
     }
     if (frame_no < 0) throw BisectorError("frame number must be a non-negative integer in '" + *spec + "'");
-    PipelineConfig cfg = config->empty() ? default_pipeline_config() : [&] {
-      auto c = load_pipeline_config(*config);
-      if (!c) throw BisectorError(c.error());
-      return std::move(c).value();
-    }();
+    PipelineConfig cfg = config_or_default(*config);
     auto rs = replay::read_session(path);
     if (!rs) throw BisectorError(rs.error());
     if (rs->damage)

@@ -12,6 +12,7 @@
 #include <optional>
 #include <thread>
 
+#include "cli_common.h"
 #include "commands.h"
 
 namespace bisector::apps {
@@ -28,46 +29,20 @@ struct IndexArgs {
   std::string shard;
 };
 
-std::vector<std::string> session_files(const std::vector<std::string>& inputs) {
-  namespace fs = std::filesystem;
-  std::vector<std::string> files;
-  for (const auto& in : inputs) {
-    std::error_code ec;
-    if (fs::is_directory(in, ec)) {
-      std::vector<std::string> found;
-      for (const auto& e : fs::recursive_directory_iterator(in, ec))
-        if (e.is_regular_file() && e.path().extension() == ".bsn")
-          found.push_back(e.path().string());
-      std::sort(found.begin(), found.end());
-      if (found.empty()) std::cerr << "bisector index: no .bsn sessions under " << in << "\n";
-      files.insert(files.end(), found.begin(), found.end());
-    } else {
-      files.push_back(in);  // a missing file is reported (and skipped) by the indexer
-    }
-  }
-  return files;
-}
-
 void run_index(const IndexArgs& a) {
   recognizer::IndexOptions opts;
   opts.methods = recognizer::parse_method_list(a.methods);
   opts.threads = a.threads;
   opts.rate = a.rate;
   opts.reindex = a.reindex;
-  if (!a.config.empty()) {
-    auto c = load_pipeline_config(a.config);
-    if (!c.ok()) throw BisectorError(c.error());
-    opts.config = *c;
-  } else {
-    opts.config = default_pipeline_config();
-  }
+  opts.config = config_or_default(a.config);
   std::optional<recognizer::ShardSpec> shard;
   if (!a.shard.empty()) {
     auto s = recognizer::parse_shard(a.shard);
     if (!s) throw BisectorError(s.error());
     shard = *s;
   }
-  auto files = session_files(a.inputs);
+  auto files = session_files(a.inputs, "index");  // a missing file is reported by the indexer
   if (files.empty()) throw BisectorError("no session files to index");
   if (shard) {
     const size_t all = files.size();

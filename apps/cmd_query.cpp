@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "cli_common.h"
 #include "commands.h"
 
 namespace bisector::apps {
@@ -48,12 +49,7 @@ void run_query(const QueryArgs& a) {
   o.segment = a.segment;
   o.k = a.k;
   o.method = a.method;
-  o.config = default_pipeline_config();
-  if (!a.config.empty()) {
-    auto c = load_pipeline_config(a.config);
-    if (!c.ok()) throw BisectorError(c.error());
-    o.config = *c;
-  }
+  o.config = config_or_default(a.config);
   o.threads = a.threads;
   o.brute_force = a.brute_force;
   o.rate = a.rate;
