@@ -3,6 +3,9 @@
 // real time through the live pipeline, prints what it recognises and scores it.
 #include "commands.h"
 
+#include <bisector/monitor/live_monitor.h>
+#include <bisector/monitor/setup.h>
+
 #include <bisector/recognizer/online_run.h>
 #include <bisector/recognizer/online_sinks.h>
 #include <bisector/replay/synth.h>
@@ -34,6 +37,8 @@ struct DemoArgs {
   int interactions = 6;
   uint64_t seed = 3;
   double feature_rate = 10.0;
+  std::string monitor;
+  std::string monitor_token_file;
 };
 
 /// Runs another subcommand of this binary (the same one), so each step is what a user types.
@@ -114,6 +119,17 @@ int demo(const DemoArgs& a) {
   o.db_path = db.string();
   o.cfg = default_pipeline_config();
   o.cfg.live.feature_rate = a.feature_rate;
+  std::unique_ptr<monitor::LiveMonitor> mon;
+  if (!a.monitor.empty()) {
+    bool generated = false;
+    monitor::LiveMonitorOptions mo;
+    mo.cfg = o.cfg;
+    mo.source = o.source;
+    mon = std::make_unique<monitor::LiveMonitor>(monitor::server_options(a.monitor, a.monitor_token_file, &generated),
+                                                 monitor::rig_for_source(o.source, {}), mo);
+    monitor::announce(mon->server(), generated, "demo");
+    o.sinks.push_back(mon.get());
+  }
   auto r = recognizer::run_online(o);
 
   std::cout << "\n== 5. recognised vs true segments\n";
@@ -163,6 +179,8 @@ void register_demo(CLI::App& app) {
   cmd->add_option("--interactions", a->interactions, "Interactions in the continuous session")->capture_default_str();
   cmd->add_option("--object", a->object, "The object of the session (its clips make the database)")->capture_default_str();
   cmd->add_option("--seed", a->seed, "Seed of everything generated")->capture_default_str();
+  cmd->add_option("--monitor", a->monitor, "Watch the live run in the browser: serve the monitor on [ADDR:]PORT");
+  cmd->add_option("--monitor-token-file", a->monitor_token_file, "The monitor's token (see `bisector live --help`)");
   cmd->add_option("--feature-rate", a->feature_rate, "Feature frames per second in the live run")->capture_default_str();
   cmd->callback([a] { demo(*a); });
 }

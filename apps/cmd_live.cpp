@@ -1,6 +1,8 @@
 // `bisector live`: the main job on any source: samples in, labelled interactions out.
 #include "commands.h"
 
+#include <bisector/monitor/live_monitor.h>
+#include <bisector/monitor/setup.h>
 #include <bisector/recognizer/online_run.h>
 #include <bisector/recognizer/online_sinks.h>
 #include <bisector/replay/sources.h>
@@ -24,6 +26,8 @@ struct LiveArgs {
   std::string record;
   std::string json;
   std::string log_spill;
+  std::string monitor;
+  std::string monitor_token_file;
   bool json_features = false;
   bool print = false;
   bool no_log = false;
@@ -113,6 +117,12 @@ void register_live(CLI::App& app) {
                   "While the database is unreachable, logged events wait in memory, then in this\n"
                   "local SQLite file, and are written when it is back (default: DB-spill.db beside\n"
                   "a file; ~/.local/state/bisector/log-spill-HASH.db for a server)");
+  cmd->add_option("--monitor", a->monitor,
+                  "Serve the live monitor page on [ADDR:]PORT (default address 127.0.0.1; port 0:\n"
+                  "any free one, printed). Another address needs a token (docs/monitor.md)");
+  cmd->add_option("--monitor-token-file", a->monitor_token_file,
+                  "The monitor's token, first line of this file (else $BISECTOR_MONITOR_TOKEN, else\n"
+                  "generated and printed once for a non-loopback address)");
   cmd->add_option("--seconds", a->seconds, "With --print: stop after this many seconds");
   cmd->add_option("--threshold-scale", a->threshold_scale, "Multiply every class threshold (stricter < 1 < looser)");
   cmd->add_option("--feature-rate", a->feature_rate, "Frames per second given to the feature stage");
@@ -135,6 +145,17 @@ void register_live(CLI::App& app) {
     o.log_to_db = !a->no_log;
     o.log_spill = a->log_spill;
     o.console = a->json != "-";
+    std::unique_ptr<monitor::LiveMonitor> mon;
+    if (!a->monitor.empty()) {
+      bool generated = false;
+      auto so = monitor::server_options(a->monitor, a->monitor_token_file, &generated);
+      monitor::LiveMonitorOptions mo;
+      mo.cfg = o.cfg;
+      mo.source = a->source;
+      mon = std::make_unique<monitor::LiveMonitor>(std::move(so), monitor::rig_for_source(a->source, a->rig), mo);
+      monitor::announce(mon->server(), generated, "live");
+      o.sinks.push_back(mon.get());
+    }
     auto r = recognizer::run_online(o);
     std::FILE* out = a->json == "-" ? stderr : stdout;
     std::fprintf(out, "\n%s\n", recognizer::counters_text(r.counters).c_str());

@@ -91,7 +91,7 @@ endif()
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SUGGESTS "python3-matplotlib")
 # The static libraries need their dependencies' development packages to link against.
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
-    "bisector (= ${PROJECT_VERSION}), libeigen3-dev, libqhull-dev, libtomlplusplus-dev, libspdlog-dev, libboost-dev, libsqlite3-dev, libpq-dev, libassimp-dev, zlib1g-dev, libcairo2-dev, libusb-1.0-0-dev, pkg-config")
+    "bisector (= ${PROJECT_VERSION}), libeigen3-dev, libqhull-dev, libtomlplusplus-dev, libspdlog-dev, libboost-dev, nlohmann-json3-dev, libsqlite3-dev, libpq-dev, libassimp-dev, zlib1g-dev, libcairo2-dev, libusb-1.0-0-dev, pkg-config")
 set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
     "the bisector command line, its data (configuration, object meshes, BVH maps), the Python module and the Polhemus udev rule")
 set(CPACK_COMPONENT_DEV_DESCRIPTION

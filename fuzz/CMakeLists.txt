@@ -20,17 +20,19 @@ set(parser_srcs
     replay/src/bvh_parser.cpp
     replay/src/session_codec.cpp
     replay/src/session_reader.cpp
-    replay/src/session_summary.cpp)
+    replay/src/session_summary.cpp
+    monitor/src/protocol.cpp)
 list(TRANSFORM parser_srcs PREPEND ${PROJECT_SOURCE_DIR}/)
 add_library(bisector_fuzz_parsers STATIC ${parser_srcs})
-foreach(dir config drivers replay)
+foreach(dir config drivers replay monitor)
   target_include_directories(bisector_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/${dir}/include
                                                    PRIVATE ${PROJECT_SOURCE_DIR}/${dir}/src)
 endforeach()
 target_compile_definitions(bisector_fuzz_parsers PRIVATE BISECTOR_SOURCE_DATA_DIR="${BISECTOR_CONFIG_DIR}"
                                                    BISECTOR_BUILD_DIR="${CMAKE_BINARY_DIR}")
+find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(bisector_fuzz_parsers
-  PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus spdlog::spdlog Boost::headers ZLIB::ZLIB
+  PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus spdlog::spdlog Boost::headers ZLIB::ZLIB nlohmann_json::nlohmann_json
   PRIVATE bisector_options)
 
 file(GLOB fsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)

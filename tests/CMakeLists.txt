@@ -30,7 +30,7 @@ function(bisector_add_test src)
   set(BISECTOR_LAST_TEST ${tgt} PARENT_SCOPE)
 endfunction()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-foreach(folder config drivers replay pipeline recognizer apps integration)
+foreach(folder config drivers replay pipeline recognizer monitor apps integration)
   file(GLOB tsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
   foreach(t ${tsrcs})
     bisector_add_test(${t})
@@ -45,3 +45,8 @@ if(TARGET bisector_python)
   add_test(NAME python/pytest COMMAND bash ${CMAKE_SOURCE_DIR}/tests/python/run.sh ${CMAKE_BINARY_DIR})
   set_tests_properties(python/pytest PROPERTIES LABELS python TIMEOUT 600)
 endif()
+
+# The monitor page in headless chromium (tests/web/run.sh; exit 77, skipped, only without
+# chromium or web/node_modules). It needs the bundled page (web/) and the binary.
+add_test(NAME web/e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/web/run.sh ${CMAKE_BINARY_DIR} $<TARGET_FILE:bisector>)
+set_tests_properties(web/e2e PROPERTIES LABELS web TIMEOUT 900 SKIP_RETURN_CODE 77)

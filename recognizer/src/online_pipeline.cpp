@@ -135,6 +135,7 @@ struct OnlinePipeline::Impl {
     std::vector<RigFrame> out;
     auto dispatch = [&](double arrival) {
       for (RigFrame& f : out) {
+        for (EventSink* s : sinks) s->on_frame(f);
         if (f.time - last_passed < period * 0.999) {
           std::lock_guard lock(counters_mu);
           ++c.decimated;

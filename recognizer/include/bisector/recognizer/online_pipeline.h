@@ -62,6 +62,9 @@ class EventSink {
   /// The provisional label changed (OnlineRecognizer::take_provisional), in stream order.
   virtual void on_provisional(const ProvisionalLabel&) {}
   virtual void on_feature(const pipeline::FrameFeature&) {}
+  /// Every assembled frame, before decimation (the monitor's bone poses). Called from the
+  /// ingest thread, not the recognizer's: it must return at once and never block.
+  virtual void on_frame(const RigFrame&) {}
   virtual void close(const LiveCounters&) {}
 };
 

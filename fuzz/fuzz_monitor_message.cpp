@@ -1,0 +1,20 @@
+// libFuzzer target: the monitor's decoders of what crosses its socket: binary frames
+// (decode_binary) and the page's JSON messages (parse_client_message). A decoded binary frame
+// must encode back to the same bytes.
+#include <bisector/monitor/protocol.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <string_view>
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string_view in(reinterpret_cast<const char*>(data), size);
+  (void)bisector::monitor::parse_client_message(in);
+  auto m = bisector::monitor::decode_binary(in);
+  if (m.ok()) {
+    const std::string again = std::visit([](const auto& v) { return bisector::monitor::encode(v); }, *m);
+    // Poses frames with a missing part keep their bytes too: the encoding is exact.
+    if (std::string_view(again) != in) std::abort();
+  }
+  return 0;
+}

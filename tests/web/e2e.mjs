@@ -1,0 +1,145 @@
+// End-to-end test of the monitor page in headless chromium (tests/web/run.sh runs it).
+// Live mode: `bisector live --source replay:SESSION?factor=4 --monitor 127.0.0.1:0` on a small
+// synthetic database and session; the page must show the first recognised event with the label
+// bisector printed, draw a non-blank 3-D view, and survive an oversized message from a second
+// socket (that socket is closed, the stream goes on). A foreign Origin's upgrade is refused.
+import { spawn, execFileSync } from 'node:child_process';
+import { createRequire } from 'node:module';
+import fs from 'node:fs';
+import http from 'node:http';
+import path from 'node:path';
+import { parseArgs } from 'node:util';
+
+const { values: args } = parseArgs({ options: { build: { type: 'string' }, bin: { type: 'string' }, chromium: { type: 'string' }, root: { type: 'string' } } });
+const require = createRequire(path.join(args.root, 'web', 'package.json'));
+const puppeteer = require('puppeteer-core');
+
+let passed = 0, failed = 0;
+function check(name, ok, detail = '') {
+  if (ok) { passed++; console.log(`ok - ${name}`); } else { failed++; console.log(`not ok - ${name} ${detail}`); }
+}
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// ---- data: a small database and a continuous session, made once per build tree ----
+const work = path.join(args.build, 'tests', 'web');
+const data = path.join(work, 'data');
+fs.mkdirSync(work, { recursive: true });
+function bisector(...a) { return execFileSync(args.bin, a, { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'], maxBuffer: 64 << 20 }); }
+if (!fs.existsSync(path.join(data, 'ready'))) {
+  fs.rmSync(data, { recursive: true, force: true });
+  console.log('# making the test data (once per build tree)');
+  bisector('synth', '--out', path.join(data, 'clips'), '--clips', '185', '--rate', '30', '--seed', '3');
+  const rows = fs.readFileSync(path.join(data, 'clips', 'manifest.tsv'), 'utf8').trim().split('\n').map((l) => l.split('\t'));
+  const clips = rows.filter((c) => c[3] === 'box').map((c) => path.join(data, 'clips', c[1]));
+  bisector('index', ...clips, '-o', path.join(data, 'interactions.db'), '--methods', 'multi_pfh', '--rate', '10');
+  bisector('synth', '--continuous', '--out', path.join(data, 'continuous'), '--sessions', '1', '--interactions', '3', '--object', 'box', '--seed', '1003');
+  fs.writeFileSync(path.join(data, 'ready'), '');
+}
+const session = fs.readdirSync(path.join(data, 'continuous')).filter((f) => f.endsWith('.bsn')).map((f) => path.join(data, 'continuous', f))[0];
+const db = path.join(work, 'live.db');
+fs.copyFileSync(path.join(data, 'interactions.db'), db);
+
+// ---- the live run ----
+function startLive() {
+  const p = spawn(args.bin, ['live', '--source', `replay:${session}?factor=4`, '--db', db, '--monitor', '127.0.0.1:0'], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const out = { stdout: '', stderr: '', exited: null };
+  p.stdout.on('data', (d) => { out.stdout += d; });
+  p.stderr.on('data', (d) => { out.stderr += d; });
+  p.on('exit', (code) => { out.exited = code; });
+  return { p, out };
+}
+async function waitFor(fn, ms, what) {
+  const t0 = Date.now();
+  while (Date.now() - t0 < ms) {
+    const v = fn();
+    if (v) return v;
+    await sleep(50);
+  }
+  throw new Error(`timed out waiting for ${what}`);
+}
+
+function upgrade(port, origin) {
+  return new Promise((resolve, reject) => {
+    const req = http.request({ host: '127.0.0.1', port, path: '/ws', headers: {
+      Connection: 'Upgrade', Upgrade: 'websocket', 'Sec-WebSocket-Version': '13', 'Sec-WebSocket-Key': 'dGhlIHNhbXBsZSBub25jZQ==', Origin: origin } });
+    req.on('upgrade', (res, socket) => { socket.destroy(); resolve(101); });
+    req.on('response', (res) => { res.resume(); resolve(res.statusCode); });
+    req.on('error', reject);
+    req.end();
+  });
+}
+
+const live = startLive();
+const browser = await puppeteer.launch({
+  executablePath: args.chromium, headless: true,
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+});
+try {
+  const m = await waitFor(() => /monitor \(live\): open (http:\/\/127\.0\.0\.1:(\d+)\/)/.exec(live.out.stderr), 60000, 'the monitor URL');
+  const url = m[1], port = Number(m[2]);
+  check('the server printed the port it got', port > 0, url);
+
+  check('a WebSocket upgrade from a foreign Origin is refused', (await upgrade(port, 'http://evil.example')) === 403);
+  check('the same Origin is accepted', (await upgrade(port, `http://127.0.0.1:${port}`)) === 101);
+
+  const page = await browser.newPage();
+  await page.setViewport({ width: 1280, height: 760 });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(url, { waitUntil: 'load' });
+  await page.waitForFunction(() => document.getElementById('mode').textContent === 'live', { timeout: 30000 });
+  check('the page connected in live mode', true);
+
+  // An oversized message from a second socket of the page's origin: closed with 1009, the
+  // stream of the first goes on.
+  const closeCode = await page.evaluate(() => new Promise((resolve) => {
+    const ws = new WebSocket(`ws://${location.host}/ws`);
+    ws.onopen = () => ws.send('x'.repeat(10000));
+    ws.onclose = (e) => resolve(e.code);
+    setTimeout(() => resolve(-1), 10000);
+  }));
+  check('an oversized message closes that connection (1009)', closeCode === 1009, `code ${closeCode}`);
+  const badSchema = await page.evaluate(() => new Promise((resolve) => {
+    const ws = new WebSocket(`ws://${location.host}/ws`);
+    ws.onopen = () => ws.send(JSON.stringify({ type: 'set_level', level: 99 }));
+    ws.onclose = (e) => resolve([e.code, e.reason]);
+    setTimeout(() => resolve([-1, '']), 10000);
+  }));
+  check('a message outside the schema closes that connection (1008)', badSchema[0] === 1008 && /0\.\.4/.test(badSchema[1]), JSON.stringify(badSchema));
+
+  await page.waitForSelector('#events .event', { timeout: 180000 });
+  const pageLabel = await page.$eval('#events .event', (e) => e.dataset.label);
+  // bisector's console line per event: "[   12.34 s] LABEL  start - end s  (object ...".
+  const first = await waitFor(() => /^\[\s*[\d.]+ s\] (\S+)/m.exec(live.out.stdout), 30000, 'bisector printing the event');
+  check('the page shows the first recognised event with the label bisector printed', pageLabel === first[1], `page "${pageLabel}", bisector "${first[1]}"`);
+  check('the pipeline went on after the bad messages (an event came after them)', live.out.exited === null || live.out.exited === 0);
+
+  // The 3-D view is drawn: its pixels vary.
+  const spread = await page.evaluate(() => {
+    const c = document.getElementById('scene');
+    const t = document.createElement('canvas');
+    t.width = 160; t.height = 100;
+    const g = t.getContext('2d');
+    g.drawImage(c, 0, 0, t.width, t.height);
+    const d = g.getImageData(0, 0, t.width, t.height).data;
+    const seen = new Set();
+    for (let i = 0; i < d.length; i += 4) seen.add((d[i] << 16) | (d[i + 1] << 8) | d[i + 2]);
+    return seen.size;
+  });
+  check('the 3-D canvas is not blank (distinct colours)', spread > 20, `${spread} colours`);
+  const bars = await page.$$eval('#bars .bar', (b) => b.length);
+  check('the class bars show', bars > 0, `${bars} bars`);
+  const shots = process.env.BISECTOR_SCREENSHOT_DIR || work;
+  fs.mkdirSync(shots, { recursive: true });
+  await page.screenshot({ path: path.join(shots, 'monitor-live.png') });
+  check('a screenshot was taken', fs.statSync(path.join(shots, 'monitor-live.png')).size > 10000);
+  check('no script errors on the page', errors.length === 0, errors.join('; '));
+} catch (e) {
+  check('the live run', false, `${e.stack}\n--- bisector stderr:\n${live.out.stderr.slice(-2000)}`);
+} finally {
+  await browser.close();
+  live.p.kill('SIGTERM');
+  await sleep(300);
+}
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
