@@ -4,7 +4,6 @@
 #include "commands.h"
 
 #include <bisector/monitor/live_monitor.h>
-#include <bisector/monitor/setup.h>
 
 #include <bisector/recognizer/online_run.h>
 #include <bisector/recognizer/online_sinks.h>
@@ -121,13 +120,7 @@ int demo(const DemoArgs& a) {
   o.cfg.live.feature_rate = a.feature_rate;
   std::unique_ptr<monitor::LiveMonitor> mon;
   if (!a.monitor.empty()) {
-    bool generated = false;
-    monitor::LiveMonitorOptions mo;
-    mo.cfg = o.cfg;
-    mo.source = o.source;
-    mon = std::make_unique<monitor::LiveMonitor>(monitor::server_options(a.monitor, a.monitor_token_file, &generated),
-                                                 monitor::rig_for_source(o.source, {}), mo);
-    monitor::announce(mon->server(), generated, "demo");
+    mon = monitor::start_live_monitor(a.monitor, a.monitor_token_file, o.source, {}, o.cfg, "demo");
     o.sinks.push_back(mon.get());
   }
   auto r = recognizer::run_online(o);

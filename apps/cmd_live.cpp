@@ -2,7 +2,6 @@
 #include "commands.h"
 
 #include <bisector/monitor/live_monitor.h>
-#include <bisector/monitor/setup.h>
 #include <bisector/recognizer/online_run.h>
 #include <bisector/recognizer/online_sinks.h>
 #include <bisector/replay/sources.h>
@@ -147,13 +146,7 @@ void register_live(CLI::App& app) {
     o.console = a->json != "-";
     std::unique_ptr<monitor::LiveMonitor> mon;
     if (!a->monitor.empty()) {
-      bool generated = false;
-      auto so = monitor::server_options(a->monitor, a->monitor_token_file, &generated);
-      monitor::LiveMonitorOptions mo;
-      mo.cfg = o.cfg;
-      mo.source = a->source;
-      mon = std::make_unique<monitor::LiveMonitor>(std::move(so), monitor::rig_for_source(a->source, a->rig), mo);
-      monitor::announce(mon->server(), generated, "live");
+      mon = monitor::start_live_monitor(a->monitor, a->monitor_token_file, a->source, a->rig, o.cfg, "live");
       o.sinks.push_back(mon.get());
     }
     auto r = recognizer::run_online(o);

@@ -24,6 +24,7 @@ void register_db(CLI::App& app);
 void register_calibrate(CLI::App& app);
 void register_emulate(CLI::App& app);
 void register_eval_online(CLI::App& app);
+void register_view(CLI::App& app);
 
 /// Subcommand callbacks may throw: BisectorError and std::exception end the program with
 /// "bisector: error: <message>" and exit code 1; CLI::RuntimeError(code) exits with `code`.

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   using namespace bisector::apps;
   register_demo(app);
   register_live(app);
+  register_view(app);
   register_eval_online(app);
   register_record(app);
   register_info(app);

@@ -6,3 +6,7 @@ foreach(b ${bsrcs})
   target_link_libraries(${base} PRIVATE bisector::recognizer benchmark::benchmark bisector_options)
   target_compile_definitions(${base} PRIVATE BISECTOR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 endforeach()
+# bench_live also measures the monitor (a real server and WebSocket client).
+if(TARGET bench_live)
+  target_link_libraries(bench_live PRIVATE bisector::monitor)
+endif()

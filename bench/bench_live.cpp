@@ -7,10 +7,16 @@
 //   - ingest: samples delivered against samples recorded, and frames dropped (goal: none);
 //   - latency from a sample's arrival to its frame's feature and to an event (p50, p99);
 //   - factor 0 (as fast as possible, nothing dropped): recording seconds per wall second.
+//   - the same with the monitor (bisector live --monitor): its sink alone, and its sink with a
+//     WebSocket client reading everything on a thread of its own (BM_LiveMonitor): the
+//     throughput cost of the monitor, as ratios to the run without it.
 // The session and the database are generated in-process (seeded): BISECTOR_BENCH_DB names an
 // existing database instead (its clips of the session's object are used), and
 // BISECTOR_BENCH_INTERACTIONS the number of interactions in the session (default 6).
 #include <benchmark/benchmark.h>
+#include <bisector/monitor/client.h>
+#include <bisector/monitor/live_monitor.h>
+#include <bisector/monitor/server.h>
 #include <bisector/pipeline_config.h>
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
@@ -19,7 +25,9 @@
 #include <bisector/replay/session.h>
 #include <bisector/replay/synth.h>
 
+#include <atomic>
 #include <cstdio>
+#include <fstream>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -98,9 +106,10 @@ struct RunFigures {
 };
 std::map<std::string, RunFigures> g_runs;
 
-RunFigures run(double factor, bool live, double feature_rate) {
+RunFigures run(double factor, bool live, double feature_rate, std::vector<EventSink*> sinks = {}) {
   const Fixture& f = fixture();
   OnlineRunOptions o;
+  o.sinks = std::move(sinks);
   o.source = "replay:" + f.session + "?factor=" + std::to_string(factor) + (live ? "&live=1" : "");
   o.db_path = f.db;
   o.cfg = default_pipeline_config();
@@ -150,6 +159,74 @@ BENCHMARK(BM_Live)
     ->Iterations(1)
     ->UseRealTime();
 
+/// The page's assets, or a stand-in index.html (the bench serves no page, only the stream).
+std::string web_dir() {
+  std::string d = monitor::find_web_dir();
+  if (!d.empty()) return d;
+  const fs::path t = fs::temp_directory_path() / ("bisector-bench-web-" + std::to_string(::getpid()));
+  fs::create_directories(t);
+  std::ofstream(t / "index.html") << "<!doctype html>";
+  return t.string();
+}
+
+struct MonitorFigures {
+  uint64_t messages = 0, bytes = 0, dropped = 0;
+};
+std::map<std::string, MonitorFigures> g_monitor;
+
+// range(0): 1 factor 1 as a live device, 0 as fast as possible; range(1): 0 the monitor's sink
+// with no client, 1 with a WebSocket client reading every message. Features at 10 Hz.
+void BM_LiveMonitor(benchmark::State& state) {
+  const bool realtime = state.range(0) != 0;
+  const bool client = state.range(1) != 0;
+  const double rate = 10.0;
+  const Fixture& f = fixture();
+  for (auto _ : state) {
+    auto rs = replay::read_session(f.session);
+    monitor::ServerOptions so;
+    so.web_dir = web_dir();
+    monitor::LiveMonitorOptions mo;
+    mo.cfg = default_pipeline_config();
+    mo.cfg.live.feature_rate = rate;
+    monitor::LiveMonitor mon(so, rs->session.rig, mo);
+    std::atomic<bool> done{false};
+    MonitorFigures mf;
+    std::thread reader;
+    if (client) {
+      monitor::ClientOptions co;
+      co.port = mon.server().port();
+      auto c = std::make_shared<monitor::Client>(co);
+      reader = std::thread([c, &done, &mf] {
+        while (!done && !c->closed())
+          if (auto m = c->read(0.2)) {
+            ++mf.messages;
+            mf.bytes += m->data.size();
+          }
+      });
+      while (mon.server().clients() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    auto x = run(realtime ? 1.0 : 0.0, realtime, rate, {&mon});
+    done = true;
+    if (reader.joinable()) reader.join();
+    mf.dropped = mon.server().stats().dropped;
+    report(state, x, rate);
+    state.counters["client_MB"] = static_cast<double>(mf.bytes) / 1e6;
+    state.counters["client_lost"] = static_cast<double>(mf.dropped);
+    const std::string name = std::string(realtime ? "factor 1, live, " : "factor 0, ") + "10 Hz, monitor" + (client ? "+client" : "");
+    g_runs[name] = std::move(x);
+    g_monitor[name] = mf;
+  }
+}
+BENCHMARK(BM_LiveMonitor)
+    ->ArgNames({"realtime", "client"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -177,5 +254,17 @@ int main(int argc, char** argv) {
       "event ms: p50/p99\nwall time from the arrival of the frame at an event's end to the event; "
       "vs end: median of event\ntime minus true segment end (recording time, as eval-online); x "
       "realtime: recording seconds\nper wall second.\n");
+  // The monitor's cost: each monitor run against the same run without it.
+  for (const auto& [name, mf] : g_monitor) {
+    const std::string base = name.substr(0, name.find(", monitor"));
+    const auto b = g_runs.find(base), m = g_runs.find(name);
+    if (b == g_runs.end() || m == g_runs.end()) continue;
+    const auto &cb = b->second.r.counters, &cm = m->second.r.counters;
+    std::printf("%-34s features %.3f x, x-realtime %.3f x, pipeline drops %llu (without: %llu), client got %llu messages / %.1f MB, lost %llu\n",
+                name.c_str(), double(cm.features) / double(std::max<uint64_t>(cb.features, 1)),
+                (cm.stream_seconds / cm.wall_seconds) / (cb.stream_seconds / cb.wall_seconds),
+                static_cast<unsigned long long>(cm.dropped), static_cast<unsigned long long>(cb.dropped),
+                static_cast<unsigned long long>(mf.messages), mf.bytes / 1e6, static_cast<unsigned long long>(mf.dropped));
+  }
   return 0;
 }

@@ -2,6 +2,7 @@
 #include <bisector/monitor/live_monitor.h>
 
 #include <bisector/monitor/frames.h>
+#include <bisector/monitor/setup.h>
 #include <bisector/pipeline/feature.h>
 
 #include <nlohmann/json.hpp>
@@ -70,6 +71,7 @@ struct LiveMonitor::Impl {
   // Per class: the newest score (distance / threshold) seen and its stream time (recognizer thread).
   std::map<std::string, std::pair<double, double>> class_scores;
   recognizer::LiveCounters last_counters;
+  uint64_t last_frames = 0;
   std::optional<Clock::time_point> last_tick;
 
   void ibs_loop() {
@@ -189,9 +191,10 @@ void LiveMonitor::on_tick(const recognizer::Tick& t) {
   json rates = nullptr;
   if (dt > 0)
     rates = {{"samples_hz", static_cast<double>(c.samples - m.last_counters.samples) / dt},
-             {"frames_hz", static_cast<double>(c.frames - m.last_counters.frames) / dt},
+             {"frames_hz", static_cast<double>(m.frames_seen.load() - m.last_frames) / dt},
              {"features_hz", static_cast<double>(c.features - m.last_counters.features) / dt}};
   m.last_counters = c;
+  m.last_frames = m.frames_seen.load();
   m.last_tick = now;
   const ServerStats ss = m.server->stats();
   json candidate = nullptr;
@@ -209,6 +212,19 @@ void LiveMonitor::on_tick(const recognizer::Tick& t) {
 
 void LiveMonitor::close(const recognizer::LiveCounters& c) {
   impl_->server->publish(text_message(json{{"type", "end"}, {"counters", counters_json(c)}}.dump()));
+}
+
+std::unique_ptr<LiveMonitor> start_live_monitor(const std::string& spec, const std::string& token_file,
+                                                const std::string& source, const std::string& rig_path,
+                                                const PipelineConfig& cfg, const std::string& mode) {
+  bool generated = false;
+  ServerOptions so = server_options(spec, token_file, &generated);
+  LiveMonitorOptions mo;
+  mo.cfg = cfg;
+  mo.source = source;
+  auto mon = std::make_unique<LiveMonitor>(std::move(so), rig_for_source(source, rig_path), mo);
+  announce(mon->server(), generated, mode);
+  return mon;
 }
 
 }  // namespace bisector::monitor

@@ -31,6 +31,7 @@ using tcp = net::ip::tcp;
 namespace fs = std::filesystem;
 
 constexpr size_t kMaxRequestBody = 64u << 10;
+constexpr size_t kMaxTransportBytes = 64u << 10;
 
 bool equal_constant_time(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
@@ -136,7 +137,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       : ws_(std::move(s)), srv_(srv), peer_(std::move(peer)) {}
 
   void start(http::request<http::string_body> req) {
-    ws_.read_message_max(kMaxClientMessageBytes);
+    // Beast's own limit only bounds memory; the schema's smaller one is checked on a whole
+    // message, so that the page is told why (1009) before the connection ends.
+    ws_.read_message_max(kMaxTransportBytes);
     ws_.set_option(ws::stream_base::timeout::suggested(beast::role_type::server));
     ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
       if (ec) return;
@@ -253,6 +256,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       }
       const std::string text = beast::buffers_to_string(self->buf_.data());
       self->buf_.consume(self->buf_.size());
+      if (text.size() > kMaxClientMessageBytes) {
+        ++self->srv_->rejected;
+        return self->close(ws::close_code::too_big, "message of " + std::to_string(text.size()) + " bytes, larger than " +
+                                                        std::to_string(kMaxClientMessageBytes));
+      }
       auto msg = parse_client_message(text);
       if (!msg) {
         ++self->srv_->rejected;
@@ -354,6 +362,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       if (!srv_->opts.api) return send(plain(http::status::not_found, "no API in this mode\n", req.version(), req.keep_alive()));
       if (req.method() != http::verb::get && req.method() != http::verb::post)
         return send(plain(http::status::method_not_allowed, "GET or POST\n", req.version(), false));
+      if (req.method() == http::verb::post) {
+        // Another site's page can POST a form here, but not with this type (that needs a CORS
+        // preflight, never answered) and not with this server's Origin.
+        const std::string type(req[http::field::content_type]);
+        const auto origin = req.find(http::field::origin);
+        if (type.rfind("application/json", 0) != 0 ||
+            (origin != req.end() && origin->value() != "http://" + std::string(req[http::field::host]))) {
+          srv_->reject("POST " + path + " without JSON or from a foreign Origin", peer_);
+          return send(plain(http::status::forbidden, "POST needs Content-Type: application/json from this page\n", req.version(), false));
+        }
+      }
       ApiResponse r;
       try {
         r = srv_->opts.api(ApiRequest{std::string(req.method_string()), target, req.body()});

@@ -134,12 +134,111 @@ try {
   await page.screenshot({ path: path.join(shots, 'monitor-live.png') });
   check('a screenshot was taken', fs.statSync(path.join(shots, 'monitor-live.png')).size > 10000);
   check('no script errors on the page', errors.length === 0, errors.join('; '));
+  await waitFor(() => live.out.exited !== null, 300000, 'the live run to end');
+  check('the live run ended cleanly', live.out.exited === 0, `exit ${live.out.exited}: ${live.out.stderr.slice(-1500)}`);
 } catch (e) {
   check('the live run', false, `${e.stack}\n--- bisector stderr:\n${live.out.stderr.slice(-2000)}`);
 } finally {
+  if (live.out.exited === null) live.p.kill('SIGTERM');
+}
+
+function startView(...a) {
+  const p = spawn(args.bin, ['view', ...a, '--monitor', '127.0.0.1:0'], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const out = { stdout: '', stderr: '', exited: null };
+  p.stdout.on('data', (d) => { out.stdout += d; });
+  p.stderr.on('data', (d) => { out.stderr += d; });
+  p.on('exit', (code) => { out.exited = code; });
+  return { p, out };
+}
+async function openMode(proc, mode) {
+  const m = await waitFor(() => new RegExp(`monitor \\(${mode}\\): open (http://127\\.0\\.0\\.1:\\d+/)`).exec(proc.out.stderr) || (proc.out.exited !== null && proc.out), 120000, `the ${mode} URL`);
+  if (!m[1]) throw new Error(`bisector view exited: ${proc.out.stderr.slice(-1500)}`);
+  const page = await browser.newPage();
+  await page.setViewport({ width: 1280, height: 760 });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(m[1], { waitUntil: 'load' });
+  await page.waitForFunction(() => window.bisectorMonitor && (window.bisectorMonitor.ready || window.bisectorMonitor.error), { timeout: 60000 });
+  const err = await page.evaluate(() => window.bisectorMonitor.error || '');
+  if (err) throw new Error(`the ${mode} page failed: ${err}`);
+  return { page, errors };
+}
+const shots = process.env.BISECTOR_SCREENSHOT_DIR || work;
+
+// ---- viewer: play, pause, label a range, the IBS under the cursor ----
+const viewed = path.join(work, 'view.bsn');
+fs.copyFileSync(session, viewed);
+const view = startView(viewed, '--db', db);
+try {
+  const { page, errors } = await openMode(view, 'viewer');
+  check('the viewer opened the session', (await page.$eval('#mode', (e) => e.textContent)) === 'viewer');
+  const segs = await page.$$eval('#timeline .seg', (s) => s.length);
+  check('the timeline shows the labelled segments', segs > 0, `${segs} segments`);
+  const t0 = await page.evaluate(() => window.bisectorMonitor.player.t);
+  await page.click('#play');
+  await sleep(1500);
+  await page.click('#play');
+  const t1 = await page.evaluate(() => window.bisectorMonitor.player.t);
+  await sleep(500);
+  const t2 = await page.evaluate(() => window.bisectorMonitor.player.t);
+  check('play moves the time, pause stops it', t1 - t0 > 0.5 && t2 === t1, `t ${t0} -> ${t1} -> ${t2}`);
+
+  await page.$eval('#range-start', (e) => { e.value = '1.25'; });
+  await page.$eval('#range-end', (e) => { e.value = '2.5'; });
+  await page.$eval('#range-label', (e) => { e.value = 'e2e_label'; });
+  await page.click('#label-btn');
+  await page.waitForFunction(() => /written/.test(document.getElementById('label-status').textContent), { timeout: 15000 });
+  const listed = execFileSync(args.bin, ['annotate', viewed, '--list'], { encoding: 'utf8' });
+  check("the labelled range is in the session file's segments", /\s1\.250\s+2\.500\s+e2e_label/.test(listed), listed);
+
+  // The IBS of a frame inside the first segment (the body is near the object there).
+  await page.evaluate(() => {
+    const s = document.querySelector('#timeline .seg');
+    const p = window.bisectorMonitor.player;
+    p.seek(p.t0 + ((parseFloat(s.style.left) + parseFloat(s.style.width.match(/calc\(([\d.]+)%/)[1])) / 200) * (p.t1 - p.t0));
+  });
+  await page.click('#ibs-btn');
+  await page.waitForFunction(() => /faces|no IBS|Error/.test(document.getElementById('ibs-status').textContent), { timeout: 60000 });
+  const ibs = await page.$eval('#ibs-status', (e) => e.textContent);
+  check('the IBS of the frame under the cursor is computed and shown', /^\d+ faces/.test(ibs) && !/^0 faces/.test(ibs), ibs);
+  await page.waitForFunction(() => document.querySelectorAll('#timeline .evt').length > 0, { timeout: 240000 }).catch(() => {});
+  check('the recognised events show on the timeline', (await page.$$eval('#timeline .evt', (e) => e.length)) > 0);
+  await page.screenshot({ path: path.join(shots, 'monitor-viewer.png') });
+  check('no script errors in the viewer', errors.length === 0, errors.join('; '));
+} catch (e) {
+  check('the viewer', false, `${e.stack}\n--- bisector stderr:\n${view.out.stderr.slice(-2000)}`);
+} finally {
+  view.p.kill('SIGTERM');
+}
+
+// ---- review: play a logged interaction, promote it ----
+const clipsIn = () => Number(/^clips\s+(\d+)/m.exec(execFileSync(args.bin, ['info', db], { encoding: 'utf8' }))[1]);
+const review = startView('--db', db);
+try {
+  const before = clipsIn();
+  const { page, errors } = await openMode(review, 'review');
+  const rows = await page.$$eval('#log tr', (r) => r.length);
+  check('the review lists the logged interactions', rows > 0, `${rows} rows`);
+  const row = await page.$('#log tr:not(.done)');
+  const id = await row.evaluate((r) => r.dataset.id);
+  await row.$eval('.play-log', (b) => b.click());
+  await page.waitForFunction(() => window.bisectorMonitor.player.frames.length > 0, { timeout: 30000 });
+  await sleep(800);
+  check('a logged interaction plays from its recording', await page.evaluate(() => window.bisectorMonitor.player.t > 0));
+  await page.screenshot({ path: path.join(shots, 'monitor-review.png') });
+  await row.$eval('.promote', (b) => b.click());
+  await page.waitForFunction(() => /is now clip/.test(document.getElementById('review-status').textContent), { timeout: 30000 });
+  const after = clipsIn();
+  check('promoting adds one clip to the database (bisector info)', after === before + 1, `${before} -> ${after}`);
+  const log = execFileSync(args.bin, ['db', 'list-log', '--db', db], { encoding: 'utf8' });
+  const line = log.split('\n').find((l) => l.trim().startsWith(`${id} `));
+  check('the log entry is marked promoted, as db promote marks it', line && !/\s-\s+replay:/.test(line), line);
+  check('no script errors in the review', errors.length === 0, errors.join('; '));
+} catch (e) {
+  check('the review', false, `${e.stack}\n--- bisector stderr:\n${review.out.stderr.slice(-2000)}`);
+} finally {
+  review.p.kill('SIGTERM');
   await browser.close();
-  live.p.kill('SIGTERM');
-  await sleep(300);
 }
 console.log(`${passed} passed, ${failed} failed`);
 process.exit(failed ? 1 : 0);

@@ -1,6 +1,7 @@
 // The bisector monitor page: the live mode's stream from /ws (docs/monitor.md).
 import { decodeBinary, SCHEMA } from './protocol.js';
 import { Scene } from './scene.js';
+import { startReview, startViewer } from './modes.js';
 
 const $ = (id) => document.getElementById(id);
 // The token came in the URL once; the server's cookie carries it from now on.
@@ -90,7 +91,16 @@ function onJson(m) {
       text($('source'), m.source || '');
       boneNames = m.rig.bones.map((b) => b.name);
       scene.setRig(m.rig);
-      $('level').value = String(m.level);
+      if (m.level !== undefined) $('level').value = String(m.level);
+      if (state.mode) break; // a reconnection
+      state.mode = m.mode;
+      if (m.mode === 'live') $('live-panel').hidden = false;
+      const start = m.mode === 'viewer' ? startViewer : m.mode === 'review' ? startReview : null;
+      if (start) start(scene, state).then(() => { state.ready = true; }, (e) => { state.error = String(e); text($('conn'), String(e.message)); });
+      else state.ready = true;
+      break;
+    case 'events':
+      if (state.onEvents) state.onEvents(m);
       break;
     case 'tick':
       text($('clock'), `t = ${fmt(m.t, 1)} s`);
@@ -136,6 +146,8 @@ function connect() {
     $('conn').className = 'bad';
     text($('conn'), `offline${ev.reason ? ': ' + ev.reason : ''}`);
   };
-  $('level').onchange = () => ws.send(JSON.stringify({ type: 'set_level', level: Number($('level').value) }));
+  $('level').onchange = () => {
+    if (state.mode === 'live') ws.send(JSON.stringify({ type: 'set_level', level: Number($('level').value) }));
+  };
 }
 connect();

@@ -40,4 +40,10 @@ class LiveMonitor : public recognizer::EventSink {
   std::unique_ptr<Impl> impl_;
 };
 
+/// `--monitor SPEC` of a live run: the server (setup.h's options and token), the sink for the
+/// rig `source` runs with, the URL printed (`mode`: "live", "demo"). Throws BisectorError.
+std::unique_ptr<LiveMonitor> start_live_monitor(const std::string& spec, const std::string& token_file,
+                                                const std::string& source, const std::string& rig_path,
+                                                const PipelineConfig& cfg, const std::string& mode);
+
 }  // namespace bisector::monitor
