@@ -47,6 +47,8 @@ if(TARGET bisector_python)
 endif()
 
 # The monitor page in headless chromium (tests/web/run.sh; exit 77, skipped, only without
-# chromium or web/node_modules). It needs the bundled page (web/) and the binary.
+# chromium or web/node_modules). It needs the bundled page (web/) and the binary. Labelled slow
+# too: it runs in the normal build (its C++ side, the server, is under the sanitizers in
+# tests/monitor/; an ASan binary indexing its database would take most of the pass's time).
 add_test(NAME web/e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/web/run.sh ${CMAKE_BINARY_DIR} $<TARGET_FILE:bisector>)
-set_tests_properties(web/e2e PROPERTIES LABELS web TIMEOUT 900 SKIP_RETURN_CODE 77)
+set_tests_properties(web/e2e PROPERTIES LABELS "web;slow" TIMEOUT 900 SKIP_RETURN_CODE 77)

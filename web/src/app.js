@@ -95,6 +95,7 @@ function onJson(m) {
       if (state.mode) break; // a reconnection
       state.mode = m.mode;
       if (m.mode === 'live') $('live-panel').hidden = false;
+      else $('clock').hidden = true;
       const start = m.mode === 'viewer' ? startViewer : m.mode === 'review' ? startReview : null;
       if (start) start(scene, state).then(() => { state.ready = true; }, (e) => { state.error = String(e); text($('conn'), String(e.message)); });
       else state.ready = true;
@@ -138,7 +139,7 @@ function connect() {
   ws.binaryType = 'arraybuffer';
   ws.onopen = () => {
     $('conn').className = 'ok';
-    text($('conn'), 'live');
+    text($('conn'), 'connected');
     ws.send(JSON.stringify({ type: 'hello', schema: SCHEMA }));
   };
   ws.onmessage = (ev) => (typeof ev.data === 'string' ? onJson(JSON.parse(ev.data)) : onBinary(ev.data));

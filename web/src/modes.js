@@ -108,7 +108,17 @@ export async function startReview(scene, state) {
       reject.textContent = 'reject';
       reject.title = 'hide it from this list (the database keeps it; nothing is written)';
       reject.onclick = () => tr.remove();
-      tr.append(td(`#${e.id}`), td(e.label), td(`${e.score.toFixed(3)}`), td(playBtn), td(sel), td(promote), td(reject));
+      const what = document.createElement('div');
+      const b = document.createElement('b');
+      b.textContent = `#${e.id} ${e.label}`;
+      const small = document.createElement('div');
+      small.className = 'status';
+      small.textContent = `${(e.end - e.start).toFixed(1)} s, distance ${e.score.toPrecision(3)}`;
+      what.append(b, small);
+      const actions = document.createElement('div');
+      actions.className = 'actions';
+      actions.append(playBtn, sel, promote, reject);
+      tr.append(td(what), td(actions));
       return tr;
     });
     $('log').replaceChildren(...rows);

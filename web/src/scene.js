@@ -78,11 +78,18 @@ export class Scene {
     });
     const obj = parts[this.bones.length];
     if (obj && obj.ok) place(this.object, obj);
-    if (!this.framed && parts[1] && parts[1].ok) {
-      const t = parts[1].p;
-      this.controls.target.set(t[0], t[1], t[2]);
-      this.camera.position.set(t[0] + 2.6, t[1] - 2.6, t[2] + 1.2);
-      this.framed = true;
+    // The camera follows the torso (its orbit around it is the user's).
+    if (parts[1] && parts[1].ok) {
+      const t = new THREE.Vector3(parts[1].p[0], parts[1].p[1], parts[1].p[2]);
+      if (!this.framed) {
+        this.controls.target.copy(t);
+        this.camera.position.set(t.x + 2.6, t.y - 2.6, t.z + 1.2);
+        this.framed = true;
+      } else {
+        const d = t.clone().sub(this.controls.target);
+        this.controls.target.add(d);
+        this.camera.position.add(d);
+      }
     }
   }
   setIbs(ibs) {
