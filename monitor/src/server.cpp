@@ -562,16 +562,21 @@ ServerStats Server::stats() const {
 
 namespace bisector::monitor {
 
-HttpReply http_get(const std::string& host, uint16_t port, const std::string& target,
-                   const std::map<std::string, std::string>& headers) {
+namespace {
+HttpReply http_request(http::verb verb, const std::string& host, uint16_t port, const std::string& target,
+                       const std::string& body, const std::map<std::string, std::string>& headers) {
   net::io_context io;
   beast::tcp_stream stream(io);
   beast::error_code ec;
   stream.connect(tcp::endpoint(net::ip::make_address(host), port), ec);
   if (ec) throw BisectorError("monitor client: cannot connect to " + host + ":" + std::to_string(port) + ": " + ec.message());
-  http::request<http::string_body> req{http::verb::get, target, 11};
+  http::request<http::string_body> req{verb, target, 11};
   req.set(http::field::host, host + ":" + std::to_string(port));
   for (const auto& [k, v] : headers) req.set(k, v);
+  if (verb == http::verb::post) {
+    req.body() = body;
+    req.prepare_payload();
+  }
   http::write(stream, req, ec);
   beast::flat_buffer buf;
   http::response<http::string_body> res;
@@ -586,6 +591,17 @@ HttpReply http_get(const std::string& host, uint16_t port, const std::string& ta
     r.headers[name] = std::string(f.value());
   }
   return r;
+}
+}  // namespace
+
+HttpReply http_get(const std::string& host, uint16_t port, const std::string& target,
+                   const std::map<std::string, std::string>& headers) {
+  return http_request(http::verb::get, host, port, target, {}, headers);
+}
+
+HttpReply http_post(const std::string& host, uint16_t port, const std::string& target, const std::string& body,
+                    const std::map<std::string, std::string>& headers) {
+  return http_request(http::verb::post, host, port, target, body, headers);
 }
 
 struct Client::Impl {

@@ -88,7 +88,7 @@ struct Recording {
     double last = -1e300;
     auto keep = [&] {
       for (RigFrame& f : out)
-        if (f.time - last >= 0.999 / rate) {
+        if (f.time - last >= 0.9 / rate) {  // a source at the rate itself keeps every frame, jitter and all
           last = f.time;
           frames.push_back(std::move(f));
         }
@@ -327,6 +327,21 @@ struct Viewer::Impl {
         bytes += encode(p);
       }
       return {200, std::move(bytes), "application/octet-stream"};
+    }
+    if (r.method == "GET" && (path == "/api/log/rig" || path == "/api/log/mesh")) {
+      // The rig and object of the recording a logged interaction came from.
+      const auto id = number_param(r.target, "id");
+      if (!id || *id != std::floor(*id)) return error_reply(400, path + " needs id");
+      auto e = find_log(db, static_cast<int64_t>(*id));
+      if (!e) return error_reply(404, "no logged interaction " + std::to_string(static_cast<int64_t>(*id)));
+      const std::string recp = recording_of(e->source);
+      if (recp.empty() || !std::filesystem::exists(recp)) return error_reply(404, "its recording (" + e->source + ") is not here");
+      const RigConfig& rig = recording(recp)->session.rig;
+      if (path == "/api/log/rig") return reply(rig_json(rig));
+      if (!rig.object) return error_reply(404, "the recording has no object");
+      auto mesh = pipeline::load_mesh(resolve_mesh(rig), rig.object->mesh_scale);
+      if (!mesh) return error_reply(404, mesh.error().to_string());
+      return {200, encode(mesh_frame(*mesh)), "application/octet-stream"};
     }
     if (r.method == "POST" && path == "/api/promote") {
       auto b = parse_body(r.body, {"id", "label"});

@@ -1,5 +1,5 @@
 # The monitor's tests link its library (and, through it, nlohmann-json).
-foreach(t monitor_test_protocol monitor_test_server)
+foreach(t monitor_test_protocol monitor_test_server monitor_test_viewer)
   if(TARGET ${t})
     target_link_libraries(${t} PRIVATE bisector::monitor)
   endif()

@@ -89,6 +89,8 @@ export async function startReview(scene, state) {
       playBtn.onclick = async () => {
         for (const x of document.querySelectorAll('#log tr')) x.classList.remove('current');
         tr.classList.add('current');
+        scene.setRig(await get(`/api/log/rig?id=${e.id}`));
+        try { scene.setMesh(decodeBinary(await get(`/api/log/mesh?id=${e.id}`, true))); } catch (err) { /* no object */ }
         p.load(splitPoses(await get(`/api/log/frames?id=${e.id}`, true)));
         p.marks([{ start: 0, end: e.end - e.start, label: e.label }], 'evt');
         p.play();

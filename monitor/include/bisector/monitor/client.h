@@ -20,6 +20,10 @@ struct HttpReply {
 HttpReply http_get(const std::string& host, uint16_t port, const std::string& target,
                    const std::map<std::string, std::string>& headers = {});
 
+/// POST `body` to `target` (headers as for http_get; no Content-Type unless given).
+HttpReply http_post(const std::string& host, uint16_t port, const std::string& target, const std::string& body,
+                    const std::map<std::string, std::string>& headers = {});
+
 struct ClientOptions {
   std::string host = "127.0.0.1";
   uint16_t port = 0;
