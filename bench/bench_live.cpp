@@ -227,6 +227,38 @@ BENCHMARK(BM_LiveMonitor)
     ->Iterations(1)
     ->UseRealTime();
 
+// The sink's own cost on the ingest thread: LiveMonitor::on_frame per assembled frame (240 a
+// second from a 240 Hz rig), with a client connected and reading. Its poses go out at most 60
+// times a second of wall time, so most calls only note the frame.
+void BM_MonitorOnFrame(benchmark::State& state) {
+  monitor::ServerOptions so;
+  so.web_dir = web_dir();
+  monitor::LiveMonitorOptions mo;
+  mo.ibs_rate = 0;  // the IBS thread is measured by the runs above, not here
+  monitor::LiveMonitor mon(so, default_rig(), mo);
+  monitor::ClientOptions co;
+  co.port = mon.server().port();
+  auto c = std::make_shared<monitor::Client>(co);
+  std::atomic<bool> done{false};
+  std::thread reader([c, &done] {
+    while (!done && !c->closed()) c->read(0.2);
+  });
+  while (mon.server().clients() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  RigFrame frame;
+  for (auto& v : frame.bone_valid) v = true;
+  frame.object_valid = true;
+  for (auto _ : state) {
+    frame.time += 1.0 / 240;
+    ++frame.frame_no;
+    mon.on_frame(frame);
+  }
+  done = true;
+  reader.join();
+  state.counters["share_of_a_core_at_240Hz"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) / 240.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_MonitorOnFrame)->Unit(benchmark::kNanosecond)->MinTime(1.0)->UseRealTime();
+
 }  // namespace
 
 int main(int argc, char** argv) {
