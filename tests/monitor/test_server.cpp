@@ -126,7 +126,7 @@ TEST_CASE("a WebSocket upgrade from a foreign Origin is refused") {
   CHECK(s.stats().connections == 2);  // the raw upgrade and this client
 }
 
-TEST_CASE("the page's messages are validated; a bad one closes that connection only") {
+TEST_CASE("the page's messages are validated, and a bad one closes that connection only") {
   Server s(options());
   ClientOptions co;
   co.port = s.port();
