@@ -3,6 +3,12 @@ include(GNUInstallDirs)
 add_library(bisector_options INTERFACE)
 target_compile_options(bisector_options INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wno-unused-parameter>)
+# Warnings as errors: off for users (a newer compiler's new warning must not break their
+# build); scripts/test.sh turns it on for its normal and sanitizer builds, so CI fails on one.
+option(BISECTOR_WERROR "Treat compiler warnings as errors" OFF)
+if(BISECTOR_WERROR)
+  target_compile_options(bisector_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
+endif()
 if(BISECTOR_SANITIZE)
   target_compile_options(bisector_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(bisector_options INTERFACE -fsanitize=address,undefined)

@@ -38,7 +38,7 @@ if [ "${1:-}" != "--quick" ]; then
   asan_ok=1
   # -O1 with line tables: the usual sanitizer setting, and the cheapest build that still runs
   # the feature tests at a useful speed. Assertions stay on.
-  bash "$root/scripts/build.sh" "$root/build-asan" -DBISECTOR_SANITIZE=ON -DBISECTOR_BENCH=OFF \
+  bash "$root/scripts/build.sh" "$root/build-asan" -DBISECTOR_SANITIZE=ON -DBISECTOR_BENCH=OFF -DBISECTOR_WERROR=ON \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
     -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" || asan_ok=0
   if [ $asan_ok = 1 ]; then
@@ -61,7 +61,7 @@ if [ "${1:-}" != "--quick" ]; then
 fi
 
 echo "== normal build (build/) =="
-bash "$root/scripts/build.sh" "$root/build" -DBISECTOR_BENCH=OFF
+bash "$root/scripts/build.sh" "$root/build" -DBISECTOR_BENCH=OFF -DBISECTOR_WERROR=ON
 ctest --test-dir "$root/build" -j "$jobs" --output-on-failure --timeout 600
 echo "== package test (tests/package/run.sh) =="
 bash "$root/tests/package/run.sh" "$root/build"

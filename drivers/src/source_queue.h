@@ -55,12 +55,14 @@ class SourceQueue {
     return ReadStatus::data;
   }
 
+  /// Readers see the end once the queue is drained; sleepers wake at once.
   void stop() {
     {
       std::lock_guard lock(mu_);
       stopped_ = true;
     }
     cv_.notify_all();
+    stop_cv_.notify_all();
   }
   bool stopped() const {
     std::lock_guard lock(mu_);

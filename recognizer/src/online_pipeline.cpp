@@ -70,6 +70,12 @@ struct OnlinePipeline::Impl {
   std::vector<EventSink*> sinks;
 
   pipeline::BoundedQueue<FrameJob> frames;
+  // Raw batches from ingest to the recorder: bounded and never dropping (a full queue, a disk
+  // slower than the source for minutes, makes ingest wait; the device queue then counts what
+  // it drops). The feature stage is not on this path: it cannot cost a recorded sample.
+  pipeline::BoundedQueue<drivers::SampleBatch> record_q;
+  std::optional<replay::SessionWriter> recorder;  // opened by run(), written by the recorder stage
+  bool recording = false;                         // set by run() before the stages start
   // Feature results, put back in frame order by the recognizer stage.
   std::mutex reorder_mu;
   std::condition_variable reorder_cv;
@@ -77,6 +83,7 @@ struct OnlinePipeline::Impl {
   std::mutex take_mu;
   uint64_t next_seq = 0;  // assigned when a worker takes a frame (so drops leave no gap)
   int workers_running = 0;
+  size_t reorder_limit = 0;  // results waiting for an earlier frame; workers wait past it
 
   mutable std::mutex counters_mu;
   LiveCounters c;
@@ -99,6 +106,7 @@ struct OnlinePipeline::Impl {
     reorder_cv.notify_all();
   }
   std::atomic<uint64_t> keyframes{0};  // written by the recognizer stage
+  std::atomic<uint64_t> recorded{0};   // samples handed to the session writer
 
   Impl(drivers::Source& src, const RigConfig& r, std::optional<OnlineRecognizer> rec, LiveOptions o)
       : source(src),
@@ -107,7 +115,11 @@ struct OnlinePipeline::Impl {
         opts(std::move(o)),
         engine(rig, opts.cfg),
         frames(static_cast<size_t>(opts.cfg.live.queue_frames),
-               src.is_live() ? pipeline::Backpressure::drop_oldest : pipeline::Backpressure::wait) {}
+               src.is_live() ? pipeline::Backpressure::drop_oldest : pipeline::Backpressure::wait),
+        record_q(kRecordBatches, pipeline::Backpressure::wait),
+        reorder_limit(2 * static_cast<size_t>(std::max(1, opts.cfg.live.queue_frames))) {}
+
+  static constexpr size_t kRecordBatches = 8192;  // reads (each up to 50 ms of samples)
 
   LiveCounters snapshot() const {
     std::lock_guard lock(counters_mu);
@@ -116,18 +128,18 @@ struct OnlinePipeline::Impl {
     r.feature_latency = feature_lat.summary();
     r.event_latency = event_lat.summary();
     r.keyframes = keyframes.load();
+    r.recorded = recorded.load();
     return r;
   }
 
-  // Stage 1: read the source, record every sample, assemble frames, keep the feature rate.
+  // Stage 1: read the source, hand every batch to the recorder, assemble frames, keep the
+  // feature rate.
   void ingest() {
-    std::optional<replay::SessionWriter> recorder;
-    if (!opts.record_path.empty()) {
-      replay::SessionMetadata meta;
-      meta.sample_rate = source.nominal_rate();
-      meta.notes = "recorded by bisector live from " + source.describe();
-      recorder.emplace(opts.record_path, meta, rig);
-    }
+    // However ingest ends, the recorder drains what it was given and closes the file.
+    struct CloseRecording {
+      pipeline::BoundedQueue<drivers::SampleBatch>& q;
+      ~CloseRecording() { q.close(); }
+    } close_recording{record_q};
     pipeline::FrameAssembler assembler(rig, opts.cfg.live);
     const double period = 1.0 / opts.cfg.live.feature_rate;
     double last_passed = -1e300;
@@ -149,10 +161,6 @@ struct OnlinePipeline::Impl {
       batch.clear();
       const auto st = source.read(batch, std::chrono::milliseconds(50));
       const double arrival = wall();
-      if (recorder) {
-        recorder->write(batch.samples);
-        for (const auto& e : batch.events) recorder->write_event(e);
-      }
       for (const auto& s : batch.samples) assembler.push(s, out);
       {
         std::lock_guard lock(counters_mu);
@@ -162,12 +170,14 @@ struct OnlinePipeline::Impl {
           if (e.kind == drivers::SourceEvent::Kind::dropped_frames) c.device_dropped_frames += e.count;
         }
       }
+      // To the recorder before the frames go to the feature stage (which may wait in replay).
+      if (recording && (!batch.samples.empty() || !batch.events.empty()))
+        record_q.push(std::move(batch));
       dispatch(arrival);
       if (st == drivers::ReadStatus::end) break;
     }
     assembler.finish(out);
     dispatch(wall());
-    if (recorder) recorder->close();
     {
       std::lock_guard lock(counters_mu);
       const auto& a = assembler.stats();
@@ -177,6 +187,29 @@ struct OnlinePipeline::Impl {
       c.held_poses = a.held;
     }
     frames.close();
+  }
+
+  // Stage 1b: the recorder, on its own thread: every batch ingest read, in order, to the
+  // session file. A write error (disk full) fails the run with the file and offset; what was
+  // written before it stays readable.
+  void record() {
+    try {
+      while (true) {
+        std::optional<drivers::SampleBatch> b = record_q.pop(std::chrono::milliseconds(100));
+        if (!b) {
+          if (record_q.closed_and_empty()) break;
+          continue;
+        }
+        recorder->write(b->samples);
+        for (const auto& e : b->events) recorder->write_event(e);
+        recorded += b->samples.size();
+      }
+      recorder->close();
+    } catch (...) {
+      record_q.close();  // ingest must not wait for a recorder that is gone
+      recorder.reset();  // closes the file (a second write error is only logged)
+      throw;
+    }
   }
 
   // Stage 2 (several threads): one feature per frame.
@@ -199,6 +232,15 @@ struct OnlinePipeline::Impl {
           // Taking a frame and its sequence number is one step, so results have no gaps and
           // keep the queue's order; a worker waiting here holds only take_mu.
           std::lock_guard take(take_mu);
+          {
+            // A slow or blocked sink holds up the recognizer stage: results wait for it up to
+            // reorder_limit, then the workers stop taking frames and the frame queue does what
+            // it does when features fall behind (live: drops the oldest, counted).
+            std::unique_lock lock(reorder_mu);
+            if (!reorder_cv.wait_for(lock, std::chrono::milliseconds(50),
+                                     [&] { return reorder.size() < reorder_limit || failed; }))
+              continue;
+          }
           job = frames.pop(std::chrono::milliseconds(50));
           if (job) seq = next_seq++;
         }
@@ -308,7 +350,15 @@ LiveCounters OnlinePipeline::run() {
   int nworkers = m.opts.cfg.live.feature_threads;
   if (nworkers <= 0) nworkers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   m.workers_running = nworkers;
-  boost::asio::thread_pool pool(static_cast<size_t>(nworkers + 2));
+  if (!m.opts.record_path.empty()) {
+    // Opened here, so that a file that cannot be created fails the run before it starts.
+    replay::SessionMetadata meta;
+    meta.sample_rate = m.source.nominal_rate();
+    meta.notes = "recorded by bisector live from " + m.source.describe();
+    m.recorder.emplace(m.opts.record_path, meta, m.rig);
+    m.recording = true;
+  }
+  boost::asio::thread_pool pool(static_cast<size_t>(nworkers + 3));
   auto guarded = [&](auto fn) {
     return [&, fn] {
       try {
@@ -319,6 +369,7 @@ LiveCounters OnlinePipeline::run() {
     };
   };
   boost::asio::post(pool, guarded([&] { m.ingest(); }));
+  if (m.recording) boost::asio::post(pool, guarded([&] { m.record(); }));
   for (int i = 0; i < nworkers; ++i) boost::asio::post(pool, guarded([&] { m.feature_worker(); }));
   boost::asio::post(pool, guarded([&] { m.recognize(); }));
   pool.join();

@@ -15,6 +15,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -50,6 +51,7 @@ struct SessionWriter::Impl {
   uint64_t samples_in = 0;
   uint64_t samples_out = 0;
   uint32_t next_id = 1;
+  std::optional<Error> failed;  // the first write error
 
   // fdatasync runs on its own thread (sync_interval > 0): the writing thread hands each chunk
   // to the kernel with one write(2), which is all a process crash (SIGKILL) needs, and never
@@ -68,8 +70,16 @@ struct SessionWriter::Impl {
   void emit() {
     if (out.empty()) return;
     if (fd < 0) throw BisectorError(Error{"session writer is closed", path, bytes, {}});
+    if (failed) throw BisectorError(*failed);
     const Status st = write_all(fd, out, path, bytes);
-    if (!st.ok()) throw BisectorError(st.error());
+    if (!st.ok()) {
+      // Disk full, I/O error: the file ends at most in a truncated record (readers stop
+      // there, salvage copies what is before it). Nothing more is written; close() only
+      // closes the file.
+      failed = st.error();
+      out.clear();
+      throw BisectorError(*failed);
+    }
     bytes += out.size();
     out.clear();
     dirty.store(true, std::memory_order_release);
@@ -201,8 +211,10 @@ void SessionWriter::flush() {
 void SessionWriter::close() {
   Impl& m = *impl_;
   if (m.fd < 0) return;
-  m.stage_chunk();
-  m.emit();
+  if (!m.failed) {
+    m.stage_chunk();
+    m.emit();
+  }
   m.stop_syncer();
   if (m.opts.sync_interval > 0.0) m.sync_now(m.fd);
   const int fd = m.fd;

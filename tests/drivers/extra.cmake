@@ -9,3 +9,7 @@ if(TARGET drivers_test_polhemus_usb)
     target_compile_definitions(drivers_test_polhemus_usb PRIVATE BISECTOR_NO_UMOCKDEV=1)
   endif()
 endif()
+# SourceQueue is a header private to the drivers library.
+if(TARGET drivers_test_source_queue)
+  target_include_directories(drivers_test_source_queue PRIVATE ${CMAKE_SOURCE_DIR}/drivers/src)
+endif()

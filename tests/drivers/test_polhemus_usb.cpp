@@ -120,4 +120,42 @@ TEST_CASE("usb: a unit without its firmware is detected and named") {
   CHECK(t.error().message.find("Liberty") != std::string::npos);
   CHECK(t.error().message.find("firmware is not loaded") != std::string::npos);
 }
+TEST_CASE("usb: a stalled bulk IN endpoint is cleared and the stream goes on") {
+  auto dev = std::make_shared<emulators::EmulatedPolhemus>();
+  UmockdevPolhemus usb(dev);
+  auto src = usb_source();
+  SampleBatch all;
+  REQUIRE(collect(*src, all, 8.0, [](const SampleBatch& b) { return b.samples.size() >= 160; }));
+  usb.stall_next_in();
+  // The event thread clears the halt (outside the transfer callback) and resubmits the read.
+  const size_t n = all.samples.size();
+  REQUIRE(collect(*src, all, 5.0, [&](const SampleBatch& b) { return b.samples.size() >= n + 320; }));
+  CHECK(usb.halts_cleared() == 1);
+  CHECK(count_events(all, Kind::disconnected) == 0);
+  CHECK(src->stats().reconnects == 0);
+}
+
+TEST_CASE("usb: unplugging a second identical unit leaves this one streaming") {
+  auto dev_a = std::make_shared<emulators::EmulatedPolhemus>();
+  auto dev_b = std::make_shared<emulators::EmulatedPolhemus>();
+  UmockdevPolhemus a(dev_a, 0xff12, {2, 1, "LY0042"});
+  UmockdevPolhemus b(dev_b, 0xff12, {3, 2, "LY0043"}, &a);
+  auto list = list_polhemus_usb();
+  REQUIRE(list.ok());
+  REQUIRE(list->size() == 2);
+  auto src_a = usb_source({"LY0042"});
+  SampleBatch all_a;
+  REQUIRE(collect(*src_a, all_a, 8.0, [](const SampleBatch& x) { return x.samples.size() >= 160; }));
+  // Unit B leaves: A's transport hears of it (same vendor and product), but it is not A.
+  b.unplug();
+  const size_t n = all_a.samples.size();
+  REQUIRE(collect(*src_a, all_a, 5.0, [&](const SampleBatch& x) { return x.samples.size() >= n + 480; }));
+  CHECK(count_events(all_a, Kind::disconnected) == 0);
+  CHECK(src_a->stats().reconnects == 0);
+  // And A's own departure is still seen.
+  a.unplug();
+  REQUIRE(collect(*src_a, all_a, 5.0,
+                  [](const SampleBatch& x) { return count_events(x, Kind::disconnected) >= 1; }));
+}
+
 #endif

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <memory>
@@ -23,11 +24,23 @@
 
 namespace bisector::drivers::test {
 
+/// Where an emulated unit sits: device number `devnum` on bus 1, port `port`, with this serial.
+/// A second unit shares the first one's test bed (`same_bus_as`).
+struct UsbUnit {
+  int devnum = 2;
+  int port = 1;
+  std::string serial = "LY0042";
+};
+
 class UmockdevPolhemus {
  public:
-  explicit UmockdevPolhemus(std::shared_ptr<emulators::EmulatedPolhemus> dev, uint16_t pid = 0xff12)
-      : dev_(std::move(dev)), pid_(pid) {
-    testbed_ = umockdev_testbed_new();
+  explicit UmockdevPolhemus(std::shared_ptr<emulators::EmulatedPolhemus> dev, uint16_t pid = 0xff12,
+                            UsbUnit unit = {}, UmockdevPolhemus* same_bus_as = nullptr)
+      : dev_(std::move(dev)), pid_(pid), unit_(std::move(unit)) {
+    char node[32];
+    std::snprintf(node, sizeof node, "/dev/bus/usb/001/%03d", unit_.devnum);
+    devnode_ = node;
+    testbed_ = same_bus_as ? UMOCKDEV_TESTBED(g_object_ref(same_bus_as->testbed_)) : umockdev_testbed_new();
     handler_ = umockdev_ioctl_base_new();
     g_signal_connect_after(handler_, "handle-ioctl", G_CALLBACK(&UmockdevPolhemus::on_ioctl), this);
     plug();
@@ -47,7 +60,7 @@ class UmockdevPolhemus {
     }
     umockdev_testbed_uevent(testbed_, syspath_.c_str(), "remove");
     umockdev_testbed_remove_device(testbed_, syspath_.c_str());
-    umockdev_testbed_detach_ioctl(testbed_, kDevNode, nullptr);
+    umockdev_testbed_detach_ioctl(testbed_, devnode_.c_str(), nullptr);
   }
   /// The unit comes back (power-on defaults).
   void plug() {
@@ -61,21 +74,23 @@ class UmockdevPolhemus {
       gone_ = false;
     }
     dev_->power_cycle();
-    umockdev_testbed_attach_ioctl(testbed_, kDevNode, handler_, nullptr);
+    umockdev_testbed_attach_ioctl(testbed_, devnode_.c_str(), handler_, nullptr);
     char pid[5];
     std::snprintf(pid, sizeof pid, "%02x%02x", pid_ & 0xff, pid_ >> 8);
     // Device: USB 2.0, ep0 64, vid 0f44, pid, iSerialNumber 3, one configuration;
     // configuration 1: interface 0 (vendor class) with bulk OUT 0x04 and IN 0x88, 64 bytes.
     std::string d = "1201000200000040440f" + std::string(pid) +
                     "0001010203010902200001010080320904000002ff0000000705040240000007058802400000";
+    char num[4];
+    std::snprintf(num, sizeof num, "%03d", unit_.devnum);
+    const std::string sys = "/devices/usb1/1-" + std::to_string(unit_.port);
     const std::string s =
-        "P: /devices/usb1/1-1\nN: bus/usb/001/002\nE: SUBSYSTEM=usb\nE: DRIVER=usb\nE: BUSNUM=001\n"
-        "E: DEVNUM=002\nE: DEVNAME=/dev/bus/usb/001/002\nE: DEVTYPE=usb_device\n"
-        "A: bConfigurationValue=1\\n\nA: busnum=1\\n\nA: devnum=2\\n\nA: speed=12\\n\n"
-        "H: descriptors=" +
-        d + "\n";
+        "P: " + sys + "\nN: bus/usb/001/" + num + "\nE: SUBSYSTEM=usb\nE: DRIVER=usb\nE: BUSNUM=001\n"
+        "E: DEVNUM=" + num + "\nE: DEVNAME=" + devnode_ + "\nE: DEVTYPE=usb_device\n"
+        "A: bConfigurationValue=1\\n\nA: busnum=1\\n\nA: devnum=" + std::to_string(unit_.devnum) +
+        "\\n\nA: speed=12\\n\nH: descriptors=" + d + "\n";
     umockdev_testbed_add_from_string(testbed_, s.c_str(), nullptr);
-    syspath_ = "/sys/devices/usb1/1-1";
+    syspath_ = "/sys" + sys;
   }
 
   size_t zero_length_packets() const {
@@ -86,10 +101,18 @@ class UmockdevPolhemus {
     std::lock_guard lock(mu_);
     return out_bytes_;
   }
+  /// The next bulk IN read ends in a stall (the endpoint halts) until the host clears it.
+  void stall_next_in() {
+    std::lock_guard lock(mu_);
+    stall_in_ = true;
+  }
+  /// CLEAR_HALT requests the host sent while the unit was plugged in.
+  size_t halts_cleared() const {
+    std::lock_guard lock(mu_);
+    return clear_halts_;
+  }
 
  private:
-  static constexpr const char* kDevNode = "/dev/bus/usb/001/002";
-
   static gboolean on_ioctl(UMockdevIoctlBase*, UMockdevIoctlClient* client, gpointer self) {
     return static_cast<UmockdevPolhemus*>(self)->handle(client);
   }
@@ -118,9 +141,14 @@ class UmockdevPolhemus {
         g_object_unref(d);
         return TRUE;
       }
+      case USBDEVFS_CLEAR_HALT:
+        if (!gone_) {
+          ++clear_halts_;
+          halted_ = false;
+        }
+        [[fallthrough]];
       case USBDEVFS_CLAIMINTERFACE:
       case USBDEVFS_RELEASEINTERFACE:
-      case USBDEVFS_CLEAR_HALT:
       case USBDEVFS_RESET:
       case USBDEVFS_RESETEP:
       case USBDEVFS_DISCONNECT_CLAIM:
@@ -192,7 +220,18 @@ class UmockdevPolhemus {
           umockdev_ioctl_client_complete(client, -1, ENODEV);
           return TRUE;
         }
-        if (!flying_in_.empty()) {
+        if (!flying_in_.empty() && stall_in_) {
+          // A halted bulk endpoint: the read ends with -EPIPE (libusb: TRANSFER_STALL).
+          stall_in_ = false;
+          halted_ = true;
+          UMockdevIoctlData* u = flying_in_.front();
+          flying_in_.pop_front();
+          auto* urb = reinterpret_cast<usbdevfs_urb*>(u->data);
+          urb->actual_length = 0;
+          urb->status = -EPIPE;
+          return reap(client, arg, u);
+        }
+        if (!flying_in_.empty() && !halted_) {
           const auto more = dev_->poll(steady_seconds());
           pending_.insert(pending_.end(), more.begin(), more.end());
           if (!pending_.empty()) {
@@ -240,7 +279,7 @@ class UmockdevPolhemus {
       if (idx == 0) {
         reply = {4, 3, 0x09, 0x04};
       } else {
-        const char* s = idx == 1 ? "Polhemus" : idx == 2 ? "Liberty" : "LY0042";
+        const char* s = idx == 1 ? "Polhemus" : idx == 2 ? "Liberty" : unit_.serial.c_str();
         reply.push_back(static_cast<unsigned char>(2 + 2 * std::strlen(s)));
         reply.push_back(3);
         for (const char* p = s; *p; ++p) {
@@ -257,6 +296,8 @@ class UmockdevPolhemus {
 
   std::shared_ptr<emulators::EmulatedPolhemus> dev_;
   uint16_t pid_;
+  UsbUnit unit_;
+  std::string devnode_;
   UMockdevTestbed* testbed_ = nullptr;
   UMockdevIoctlBase* handler_ = nullptr;
   std::string syspath_;
@@ -265,6 +306,8 @@ class UmockdevPolhemus {
   std::deque<UMockdevIoctlData*> flying_in_, done_, discarded_;
   std::vector<uint8_t> pending_;
   size_t zlps_ = 0, out_bytes_ = 0;
+  bool stall_in_ = false, halted_ = false;
+  size_t clear_halts_ = 0;
 };
 
 }  // namespace bisector::drivers::test

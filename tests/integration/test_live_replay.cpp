@@ -9,28 +9,13 @@
 #include <bisector/replay/replay_source.h>
 #include <bisector/replay/synth.h>
 
+#include "live_test_support.h"
+
 #include <catch2/catch.hpp>
 
-#include <atomic>
-#include <cstdio>
-#include <cstdlib>
-#include <future>
-#include <thread>
-
 using namespace bisector;
-namespace synth = bisector::replay::synth;
 
 namespace {
-
-std::shared_ptr<const replay::Session> make_clip() {
-  synth::ClipSpec spec;
-  spec.id = "live_e2e";
-  spec.cls = synth::InteractionClass::pick_up;
-  spec.object = "box";
-  spec.variant = synth::variants_for(spec.object, spec.cls).front();
-  spec.rate = 30.0;
-  return std::make_shared<const replay::Session>(synth::generate_clip(spec));
-}
 
 /// The clip's key-frames as `bisector index` takes them (§4.1 over its frames at the feature
 /// rate): a template.
@@ -64,7 +49,7 @@ recognizer::Template template_of(const replay::Session& s, const PipelineConfig&
 }  // namespace
 
 TEST_CASE("replay at factor 0 through the live pipeline: lossless, ordered, self-recognised") {
-  auto session = make_clip();
+  auto session = test::make_clip("live_e2e");
   REQUIRE(session->annotations.size() == 1);
   PipelineConfig cfg = default_pipeline_config();
   cfg.live.feature_rate = 10.0;
@@ -112,75 +97,4 @@ TEST_CASE("replay at factor 0 through the live pipeline: lossless, ordered, self
   const auto& truth = session->annotations[0];
   CHECK(recognizer::interval_iou(e.start_time, e.end_time, truth.start, truth.end) > 0.8);
   CHECK(e.emitted_at - truth.end < 0.6);  // reported soon after the interaction ends
-}
-
-namespace {
-// Runs the pipeline on a thread; a run that does not end within `limit` is a hang: the test
-// fails and the process ends at once (joining a hung run would wait forever).
-std::string run_bounded(recognizer::OnlinePipeline& p, std::chrono::seconds limit) {
-  auto done = std::make_shared<std::promise<std::string>>();
-  auto result = done->get_future();
-  std::thread t([&p, done] {
-    try {
-      p.run();
-      done->set_value("");
-    } catch (const std::exception& e) {
-      done->set_value(e.what());
-    }
-  });
-  if (result.wait_for(limit) != std::future_status::ready) {
-    std::fprintf(stderr, "FAILED: the live pipeline did not end within %lld s after a fault (a hang)\n",
-                 static_cast<long long>(limit.count()));
-    std::fflush(stderr);
-    std::_Exit(3);
-  }
-  t.join();
-  return result.get();
-}
-
-struct CountingSink : recognizer::EventSink {
-  std::vector<double> times;
-  bool closed = false;
-  bool throw_on_feature = false;
-  void on_event(const recognizer::InteractionEvent&) override {}
-  void on_feature(const pipeline::FrameFeature& f) override {
-    times.push_back(f.time);
-    if (throw_on_feature && times.size() == 3) throw BisectorError("injected sink fault");
-  }
-  void close(const recognizer::LiveCounters&) override { closed = true; }
-};
-}  // namespace
-
-TEST_CASE("a stage that throws ends the live run promptly with its error, never a hang") {
-  auto session = make_clip();
-  PipelineConfig cfg = default_pipeline_config();
-  cfg.live.feature_rate = 10.0;
-  cfg.live.feature_threads = 2;
-  replay::ReplayOptions ro;
-  ro.factor = 0.0;
-  replay::ReplaySource source(session, ro, "fault");
-  recognizer::LiveOptions lo;
-  lo.cfg = cfg;
-  CountingSink sink;
-  SECTION("a feature worker throws on the 5th frame") {
-    auto n = std::make_shared<std::atomic<int>>(0);
-    lo.feature_fault = [n](const RigFrame&) {
-      if (++*n == 5) throw BisectorError("injected feature fault");
-    };
-    recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
-    pipeline.add_sink(&sink);
-    const std::string error = run_bounded(pipeline, std::chrono::seconds(30));
-    CHECK(error.find("injected feature fault") != std::string::npos);
-    CHECK(sink.closed);                // the sinks were closed
-    CHECK(sink.times.size() <= 4);     // features in order up to the failed frame, no further
-    CHECK(std::is_sorted(sink.times.begin(), sink.times.end()));
-  }
-  SECTION("a sink throws") {
-    sink.throw_on_feature = true;
-    recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
-    pipeline.add_sink(&sink);
-    const std::string error = run_bounded(pipeline, std::chrono::seconds(30));
-    CHECK(error.find("injected sink fault") != std::string::npos);
-    CHECK(sink.times.size() == 3);
-  }
 }

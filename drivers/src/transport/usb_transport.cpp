@@ -162,6 +162,8 @@ class UsbTransport final : public ByteTransport {
       desc_ = std::string(prod ? prod->name : "Polhemus (unknown product)") + " " + where +
               (serial.empty() ? "" : " serial " + serial);
       pid_ = dd.idProduct;
+      bus_ = libusb_get_bus_number(d);
+      address_ = libusb_get_device_address(d);
     }
     libusb_free_device_list(list, 1);
     if (!h_) {
@@ -212,6 +214,10 @@ class UsbTransport final : public ByteTransport {
       while (!closing_ || in_flight_ > 0) {
         timeval tv{0, 50000};
         libusb_handle_events_timeout_completed(ctx_, &tv, nullptr);
+        recover_stalls();
+        // A transfer resubmitted just as close() cancelled the others is cancelled here.
+        if (closing_)
+          for (auto* x : xfers_) libusb_cancel_transfer(x);
       }
     });
     return {};
@@ -222,10 +228,19 @@ class UsbTransport final : public ByteTransport {
     auto* self = static_cast<UsbTransport*>(x->user_data);
     self->transfer_done(x);
   }
-  static int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device*, libusb_hotplug_event,
+  // Called for every unit of our vendor and product that leaves: only ours is gone (a second
+  // identical unit unplugged is not this one). libusb keeps one libusb_device per attached
+  // device in a context, so the pointer names it; bus number and address say the same.
+  static int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device* d, libusb_hotplug_event,
                                     void* user) {
-    static_cast<UsbTransport*>(user)->mark_gone("unplugged");
+    auto* self = static_cast<UsbTransport*>(user);
+    if (self->is_this_unit(d)) self->mark_gone("unplugged");
     return 0;
+  }
+  bool is_this_unit(libusb_device* d) const {
+    if (!h_ || !d) return false;
+    libusb_device* mine = libusb_get_device(h_);
+    return d == mine || (libusb_get_bus_number(d) == bus_ && libusb_get_device_address(d) == address_);
   }
 
   void transfer_done(libusb_transfer* x) {
@@ -243,8 +258,11 @@ class UsbTransport final : public ByteTransport {
         --in_flight_;
         return;
       case LIBUSB_TRANSFER_STALL:
-        libusb_clear_halt(h_, ep_.in);
-        break;
+        // libusb_clear_halt is a blocking control request: not from a callback (it would
+        // hold up event handling). The event thread clears the halt after this returns and
+        // resubmits the transfer (recover_stalls); until then it stays counted in flight.
+        stalled_.push_back(x);
+        return;
       default:  // NO_DEVICE, ERROR, OVERFLOW
         mark_gone(x->status == LIBUSB_TRANSFER_NO_DEVICE ? "unplugged" : "transfer error");
         --in_flight_;
@@ -253,6 +271,27 @@ class UsbTransport final : public ByteTransport {
     if (closing_ || libusb_submit_transfer(x) != 0) {
       if (!closing_) mark_gone("cannot resubmit bulk read");
       --in_flight_;
+    }
+  }
+
+  // On the event thread, between event handling calls: clears the IN endpoint's halt once for
+  // the transfers that stalled, then resubmits them.
+  void recover_stalls() {
+    if (stalled_.empty()) return;
+    std::vector<libusb_transfer*> xs;
+    xs.swap(stalled_);
+    if (!closing_) {
+      if (const int rc = libusb_clear_halt(h_, ep_.in); rc != 0) {
+        mark_gone(rc == LIBUSB_ERROR_NO_DEVICE ? "unplugged" : "cannot clear a stalled endpoint");
+        in_flight_ -= static_cast<int>(xs.size());
+        return;
+      }
+    }
+    for (libusb_transfer* x : xs) {
+      if (closing_ || libusb_submit_transfer(x) != 0) {
+        if (!closing_) mark_gone("cannot resubmit bulk read");
+        --in_flight_;
+      }
     }
   }
 
@@ -277,6 +316,7 @@ class UsbTransport final : public ByteTransport {
     for (int i = 0; i < 40 && in_flight_ > 0; ++i) {  // open failed before the event thread
       timeval tv{0, 50000};
       libusb_handle_events_timeout_completed(ctx_, &tv, nullptr);
+      recover_stalls();
     }
     for (auto* x : xfers_) libusb_free_transfer(x);
     xfers_.clear();
@@ -294,6 +334,8 @@ class UsbTransport final : public ByteTransport {
   libusb_device_handle* h_ = nullptr;
   Endpoints ep_;
   uint16_t pid_ = 0;
+  uint8_t bus_ = 0, address_ = 0;
+  std::vector<libusb_transfer*> stalled_;  // event thread only: waiting for the halt to clear
   unsigned write_timeout_ = 1000;
   bool claimed_ = false;
   libusb_hotplug_callback_handle hotplug_ = 0;

@@ -27,7 +27,8 @@ struct LatencySummary {
 };
 
 struct LiveCounters {
-  uint64_t samples = 0;          ///< read from the source (all recorded)
+  uint64_t samples = 0;          ///< read from the source
+  uint64_t recorded = 0;         ///< handed to the session writer (all samples, unless it failed)
   uint64_t frames = 0;           ///< assembled
   uint64_t invalid_frames = 0;   ///< assembled with a bone or the object missing
   uint64_t rejected_poses = 0;   ///< NaN / non-unit / out-of-volume readings
@@ -53,7 +54,9 @@ struct Tick {
   LiveCounters counters;
 };
 
-/// Where events go. Called from one thread (the recognizer's), one call at a time.
+/// Where events go. Called from one thread (the recognizer's), one call at a time. A sink that
+/// is slow holds up recognition only: ingest and the recording go on (live, frames waiting for
+/// features are then dropped and counted); events are never dropped. docs/reliability.md.
 class EventSink {
  public:
   virtual ~EventSink() = default;
@@ -68,7 +71,9 @@ class EventSink {
 struct LiveOptions {
   PipelineConfig cfg;
   RecognizerOptions recognizer;
-  std::string record_path;      ///< if set, every raw sample is recorded here (never dropped)
+  /// If set, every raw sample is recorded here (never dropped), by a recorder stage of its own
+  /// fed straight from the source's reads: a slow feature stage or sink cannot cost a sample.
+  std::string record_path;
   double tick_interval = 0.5;   ///< s of wall time between ticks
   /// Fault injection (tests): called by the feature stage before each frame's feature; an
   /// exception from it fails the stage as a failing feature engine would.

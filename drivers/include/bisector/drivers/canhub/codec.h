@@ -69,7 +69,6 @@ class HubCodec {
   std::optional<uint16_t> last_counter_;
   std::optional<uint32_t> last_hub_time_;
   uint64_t hub_time_hi_ = 0;
-  uint64_t frame_hi_ = 0;
   std::array<Half, kMaxSensors> halves_{};
   std::array<int16_t, 128> node_state_{};
   double last_error_event_ = -1e300;
