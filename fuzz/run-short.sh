@@ -9,6 +9,7 @@ set -u
 build=${1:?usage: fuzz/run-short.sh BUILD_DIR [SECONDS]}
 secs=${2:-30}
 here=$(cd "$(dirname "$0")" && pwd)
+. "$here/keep-artifacts.sh"
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 found=0
@@ -27,15 +28,7 @@ for exe in "$build"/fuzz/fuzz_*; do
     failed=$((failed + 1))
     echo "!! $name FAILED; last lines of its log:"
     tail -40 "$scratch/$name.log"
-    # Keep the crashing input (the scratch directory goes at exit): it becomes a regression
-    # seed in fuzz/corpus/<target>/ and a unit test once the parser is fixed.
-    mkdir -p "$build/fuzz-artifacts"
-    for a in "$scratch/$name"-*; do
-      [ -f "$a" ] || continue
-      cp "$a" "$build/fuzz-artifacts/"
-      echo "   artifact: $build/fuzz-artifacts/$(basename "$a") ($(wc -c < "$a") bytes):"
-      od -An -c "$a" | head -8
-    done
+    keep_artifacts "$build" "$scratch" "$name"
   fi
 done
 if [ "$found" -eq 0 ]; then
