@@ -2,7 +2,7 @@
 // with the outcome docs/reliability.md documents: a feature worker throws; the source (the
 // Polhemus serial driver over a pseudo-terminal) disconnects mid-stream and comes back; the
 // SQLite database is locked by another process while events arrive; the disk fills while
-// recording; a sink blocks.
+// recording; a sink blocks; the feature stage is slow.
 #include <bisector/drivers/emulators/pty_device.h>
 #include <bisector/drivers/serial_transport.h>
 #include <bisector/recognizer/online_pipeline.h>
@@ -219,6 +219,30 @@ TEST_CASE("fault: a sink blocks: ingest and the recording go on, frames are drop
   CHECK(c.dropped > 0);
   CHECK(c.features + c.decimated + c.dropped == c.frames);
   CHECK(c.features == sink.features);
+}
+
+TEST_CASE("fault: a slow feature stage costs no recorded sample") {
+  auto session = test::make_clip("slow_features");
+  replay::ReplayOptions ro;
+  ro.factor = 2.0;
+  ro.live = true;
+  replay::ReplaySource source(session, ro, "slow-features");
+  recognizer::LiveOptions lo;
+  lo.cfg = fast_config();
+  lo.cfg.live.queue_frames = 4;
+  lo.record_path = scratch("slow-features.bsn");
+  // Every feature takes 0.3 s more: two workers manage ~7 frames a second of the 20 offered.
+  lo.feature_fault = [](const RigFrame&) { std::this_thread::sleep_for(std::chrono::milliseconds(300)); };
+  recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
+  CountingSink sink;
+  pipeline.add_sink(&sink);
+  REQUIRE(test::run_bounded(pipeline, std::chrono::seconds(60)).empty());
+  const auto c = pipeline.counters();
+  CHECK(c.samples == session->samples.size());
+  CHECK(c.recorded == c.samples);
+  CHECK(read_back(lo.record_path).samples == c.samples);
+  CHECK(c.dropped > 0);
+  CHECK(c.features + c.decimated + c.dropped == c.frames);
 }
 
 TEST_CASE("fault: the source disconnects mid-stream and comes back: the run goes on, the gap recorded") {
