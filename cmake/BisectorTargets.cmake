@@ -12,6 +12,11 @@ endif()
 if(BISECTOR_SANITIZE)
   target_compile_options(bisector_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(bisector_options INTERFACE -fsanitize=address,undefined)
+  # GCC 12-14 under -fsanitize=address: -Wmaybe-uninitialized false positives inside libstdc++'s
+  # <regex> (GCC PR 105616); the normal build keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(bisector_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+  endif()
 endif()
 # Fuzzing: every library is instrumented for coverage (not only the fuzz target's own file),
 # or libFuzzer cannot see which branches of the parsers an input reached.

@@ -14,6 +14,7 @@ build=${1:?usage: fuzz/run-long.sh BUILD_DIR [EXECUTIONS] [TARGET...]}
 runs=${2:-10000000}
 [ $# -ge 2 ] && shift 2 || shift $#
 here=$(cd "$(dirname "$0")" && pwd)
+. "$here/keep-artifacts.sh"
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 if [ $# -eq 0 ]; then
@@ -41,12 +42,7 @@ for name in "$@"; do
   if [ "$result" != ok ]; then
     failed=$((failed + 1))
     tail -40 "$scratch/$name.log"
-    mkdir -p "$build/fuzz-artifacts"
-    for a in "$scratch/$name"-*; do
-      [ -f "$a" ] || continue
-      cp "$a" "$build/fuzz-artifacts/"
-      echo "   artifact: $build/fuzz-artifacts/$(basename "$a") ($(wc -c < "$a") bytes)"
-    done
+    keep_artifacts "$build" "$scratch" "$name"
   fi
 done
 echo "$# targets, $failed failed"
