@@ -3,9 +3,20 @@ include(GNUInstallDirs)
 add_library(bisector_options INTERFACE)
 target_compile_options(bisector_options INTERFACE
   $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wno-unused-parameter>)
+# Warnings as errors: off for users (a newer compiler's new warning must not break their
+# build); scripts/test.sh turns it on for its normal and sanitizer builds, so CI fails on one.
+option(BISECTOR_WERROR "Treat compiler warnings as errors" OFF)
+if(BISECTOR_WERROR)
+  target_compile_options(bisector_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
+endif()
 if(BISECTOR_SANITIZE)
   target_compile_options(bisector_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(bisector_options INTERFACE -fsanitize=address,undefined)
+  # GCC 12-14 under -fsanitize=address: -Wmaybe-uninitialized false positives inside libstdc++'s
+  # <regex> (GCC PR 105616); the normal build keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(bisector_options INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+  endif()
 endif()
 # Fuzzing: every library is instrumented for coverage (not only the fuzz target's own file),
 # or libFuzzer cannot see which branches of the parsers an input reached.
