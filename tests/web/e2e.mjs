@@ -223,8 +223,14 @@ try {
   const id = await row.evaluate((r) => r.dataset.id);
   await row.$eval('.play-log', (b) => b.click());
   await page.waitForFunction(() => window.bisectorMonitor.player.frames.length > 0, { timeout: 30000 });
-  await sleep(800);
-  check('a logged interaction plays from its recording', await page.evaluate(() => window.bisectorMonitor.player.t > 0));
+  // It plays from a second before the interaction (times relative to its start, so negative at
+  // first): playing means the time moves on from where it began.
+  const began = await page.evaluate(() => window.bisectorMonitor.player.t0);
+  const moved = await page
+    .waitForFunction((t0) => window.bisectorMonitor.player.t > t0 + 0.3, { timeout: 30000 }, began)
+    .then(() => true, () => false);
+  check('a logged interaction plays from its recording', moved,
+        `t0 ${began}, t ${await page.evaluate(() => window.bisectorMonitor.player.t)}`);
   await page.screenshot({ path: path.join(shots, 'monitor-review.png') });
   await row.$eval('.promote', (b) => b.click());
   await page.waitForFunction(() => /is now clip/.test(document.getElementById('review-status').textContent), { timeout: 30000 });
