@@ -1,4 +1,5 @@
 // `bisector live`: the main job on any source: samples in, labelled interactions out.
+#include "cli_common.h"
 #include "commands.h"
 
 #include <bisector/monitor/live_monitor.h>
@@ -34,13 +35,6 @@ struct LiveArgs {
   double threshold_scale = 0;
   double feature_rate = 0;
 };
-
-PipelineConfig load_config(const std::string& path) {
-  if (path.empty()) return default_pipeline_config();
-  auto c = load_pipeline_config(path);
-  if (!c) throw BisectorError(c.error());
-  return *c;
-}
 
 volatile std::sig_atomic_t g_stop = 0;
 
@@ -135,7 +129,7 @@ void register_live(CLI::App& app) {
     o.db_path = a->db;
     o.rig_path = a->rig;
     o.object = a->object;
-    o.cfg = load_config(a->config);
+    o.cfg = config_or_default(a->config);
     if (a->threshold_scale > 0) o.cfg.recognizer.threshold_scale = a->threshold_scale;
     if (a->feature_rate > 0) o.cfg.live.feature_rate = a->feature_rate;
     o.record_path = a->record;
