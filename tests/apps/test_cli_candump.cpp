@@ -7,7 +7,8 @@
 #include <bisector/drivers/open.h>
 #include <bisector/replay/session.h>
 
-#include <sys/wait.h>
+#include "cli_run.h"
+
 #include <catch2/catch.hpp>
 
 #include <cstdlib>
@@ -26,15 +27,11 @@ std::string tmp_path(const std::string& name) {
   return std::string(BISECTOR_TEST_TMP) + "/cli_candump_" + name;
 }
 
-// Runs the binary with `args`; returns its exit code and what it printed (stdout + stderr).
+// Runs the binary with `args`; returns its exit code and what it printed (stdout + stderr),
+// read through a pipe: ctest runs these cases in parallel, so no shared output file.
 std::pair<int, std::string> bisector_cli(const std::string& args) {
-  const std::string out = tmp_path("last_output.txt");
-  const int st =
-      std::system((std::string(BISECTOR_BINARY) + " " + args + " > " + out + " 2>&1").c_str());
-  std::ifstream in(out);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, ss.str()};
+  auto r = test::run(args);
+  return {r.code, r.out};
 }
 
 std::vector<CandumpRecord> read_log(const std::string& path) {
@@ -140,19 +137,20 @@ TEST_CASE("record --candump stops at --seconds with the log covering the session
 }
 
 TEST_CASE("record --candump refuses non-CAN sources and bad paths, naming them") {
-  const std::string session = tmp_path("s3.bsn");
+  const std::string session = tmp_path("s3.bsn"), in = tmp_path("in3.log");
+  write_hub_log(in);
   auto [code, text] = bisector_cli("record --source replay:" + tmp_path("nothing.bsn") + " -o " +
                                    session + " --candump " + tmp_path("x.log"));
   CHECK(code != 0);
   CHECK(text.find("only be written from a CAN source") != std::string::npos);
   CHECK(text.find("replay:") != std::string::npos);
 
-  std::tie(code, text) = bisector_cli("record --source 'candump:" + tmp_path("in.log") +
+  std::tie(code, text) = bisector_cli("record --source 'candump:" + in +
                                       "?candump=a.log' -o " + session + " --candump b.log");
   CHECK(code != 0);
   CHECK(text.find("already names a candump log") != std::string::npos);
 
-  std::tie(code, text) = bisector_cli("record --source 'candump:" + tmp_path("in.log") + "' -o " +
+  std::tie(code, text) = bisector_cli("record --source 'candump:" + in + "' -o " +
                                       session + " --candump /nonexistent/dir/out.log");
   CHECK(code != 0);
   CHECK(text.find("/nonexistent/dir/out.log") != std::string::npos);
