@@ -52,3 +52,11 @@ endif()
 # tests/monitor/; an ASan binary indexing its database would take most of the pass's time).
 add_test(NAME web/e2e COMMAND bash ${CMAKE_SOURCE_DIR}/tests/web/run.sh ${CMAKE_BINARY_DIR} $<TARGET_FILE:bisector>)
 set_tests_properties(web/e2e PROPERTIES LABELS "web;slow" TIMEOUT 900 SKIP_RETURN_CODE 77)
+
+# The module graph from the code's includes (scripts/architecture.py, docs/architecture.md): no
+# cycle, no arrow upward, each third-party library only in its adapter.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME architecture/modules COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/architecture.py --check)
+  set_tests_properties(architecture/modules PROPERTIES LABELS architecture)
+endif()

@@ -38,4 +38,18 @@ std::string_view status_name(SensorStatus s) {
   return "unknown";
 }
 
+SensorStatus worse_status(SensorStatus a, SensorStatus b) {
+  auto severity = [](SensorStatus s) {
+    switch (s) {
+      case SensorStatus::ok: return 0;
+      case SensorStatus::distorted: return 1;
+      case SensorStatus::out_of_range: return 2;
+      case SensorStatus::invalid: return 3;
+      case SensorStatus::missing: return 4;
+    }
+    return 4;
+  };
+  return severity(b) > severity(a) ? b : a;
+}
+
 }  // namespace bisector

@@ -14,25 +14,34 @@ std::array<float, 3> f3(const Eigen::Vector3d& v) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
 }
 
-PartPose part(const Pose& p, bool valid) {
+PartPose part(const Pose& p, bool valid, SensorStatus reported) {
   PartPose r;
   r.position = f3(p.position);
   const Eigen::Quaterniond q = p.orientation.normalized();
   r.orientation = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
-  r.status = valid ? PartStatus::ok : PartStatus::missing;
   // A missing part's pose may be anything (NaN included): the page keeps its last one.
   if (!valid) r = PartPose{};
+  r.status = part_status(valid, reported);
   return r;
 }
 
 }  // namespace
 
+PartStatus part_status(bool valid, SensorStatus reported) {
+  if (valid) {
+    if (reported == SensorStatus::ok) return PartStatus::ok;
+    return reported == SensorStatus::distorted ? PartStatus::distorted : PartStatus::held;
+  }
+  if (reported == SensorStatus::out_of_range) return PartStatus::out_of_range;
+  return reported == SensorStatus::invalid ? PartStatus::invalid : PartStatus::missing;
+}
+
 PosesFrame poses_frame(const RigFrame& f) {
   PosesFrame m;
   m.time = f.time;
   m.frame_no = f.frame_no;
-  for (int b = 0; b < kBoneCount; ++b) m.parts[b] = part(f.bones[b], f.bone_valid[b]);
-  m.parts[kBoneCount] = part(f.object, f.object_valid);
+  for (int b = 0; b < kBoneCount; ++b) m.parts[b] = part(f.bones[b], f.bone_valid[b], f.part_status[b]);
+  m.parts[kBoneCount] = part(f.object, f.object_valid, f.part_status[kBoneCount]);
   return m;
 }
 

@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <map>
 #include <mutex>
@@ -55,9 +56,9 @@ struct LiveMonitor::Impl {
   std::optional<Outgoing> mesh;
   std::unique_ptr<Server> server;
 
-  // Poses (ingest thread).
+  // Poses (ingest thread): each part's PartStatus, 4 bits each.
   Clock::time_point last_pose{};
-  std::atomic<uint32_t> part_valid{0};
+  std::atomic<uint64_t> part_states{0};
   std::atomic<uint64_t> frames_seen{0};
 
   // The IBS thread: the newest frame, taken at the pose rate.
@@ -68,8 +69,6 @@ struct LiveMonitor::Impl {
   std::atomic<int> level{1};
   std::thread ibs_thread;
 
-  // Per class: the newest score (distance / threshold) seen and its stream time (recognizer thread).
-  std::map<std::string, std::pair<double, double>> class_scores;
   recognizer::LiveCounters last_counters;
   uint64_t last_frames = 0;
   std::optional<Clock::time_point> last_tick;
@@ -142,10 +141,12 @@ Server& LiveMonitor::server() { return *impl_->server; }
 
 void LiveMonitor::on_frame(const RigFrame& f) {
   Impl& m = *impl_;
-  uint32_t mask = 0;
-  for (int b = 0; b < kBoneCount; ++b) mask |= f.bone_valid[b] ? 1u << b : 0u;
-  mask |= f.object_valid ? 1u << kBoneCount : 0u;
-  m.part_valid = mask;
+  uint64_t states = 0;
+  for (int b = 0; b <= kBoneCount; ++b) {
+    const bool valid = b < kBoneCount ? f.bone_valid[b] : f.object_valid;
+    states |= static_cast<uint64_t>(part_status(valid, f.part_status[b])) << (4 * b);
+  }
+  m.part_states = states;
   ++m.frames_seen;
   const auto now = Clock::now();
   if (std::chrono::duration<double>(now - m.last_pose).count() < 1.0 / m.opts.pose_rate) return;
@@ -171,19 +172,23 @@ void LiveMonitor::on_event(const recognizer::InteractionEvent& e) {
 
 void LiveMonitor::on_provisional(const recognizer::ProvisionalLabel& p) {
   Impl& m = *impl_;
-  if (!p.label.empty()) m.class_scores[p.label] = {p.score, p.time};
   m.server->publish(text_message(json{{"type", "provisional"}, {"t", p.time}, {"label", p.label}, {"score", p.score}}.dump()));
 }
 
 void LiveMonitor::on_tick(const recognizer::Tick& t) {
   Impl& m = *impl_;
-  if (t.candidate) m.class_scores[t.candidate->label] = {t.candidate->score, t.stream_time};
+  // Each class's best alignment ending now; no alignment yet: null score and distance.
+  auto finite = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
   json classes = json::array();
-  for (const auto& [label, v] : m.class_scores)
-    classes.push_back({{"label", label}, {"score", v.first}, {"age", std::max(0.0, t.stream_time - v.second)}});
+  for (const auto& c : t.classes)
+    classes.push_back({{"label", c.label},
+                       {"score", finite(c.score)},
+                       {"distance", finite(c.distance())},
+                       {"threshold", c.threshold},
+                       {"clip", c.clip}});
   json parts = json::array();
-  const uint32_t mask = m.part_valid;
-  for (int b = 0; b <= kBoneCount; ++b) parts.push_back(mask & (1u << b) ? "ok" : "missing");
+  const uint64_t states = m.part_states;
+  for (int b = 0; b <= kBoneCount; ++b) parts.push_back(part_status_name(static_cast<PartStatus>((states >> (4 * b)) & 0xf)));
   // Rates over the last tick, from the counters' differences.
   const auto& c = t.counters;
   const auto now = Clock::now();

@@ -114,6 +114,18 @@ void check_size(size_t bytes) {
 
 }  // namespace
 
+std::string_view part_status_name(PartStatus s) {
+  switch (s) {
+    case PartStatus::ok: return "ok";
+    case PartStatus::missing: return "missing";
+    case PartStatus::distorted: return "distorted";
+    case PartStatus::held: return "held";
+    case PartStatus::out_of_range: return "out_of_range";
+    case PartStatus::invalid: return "invalid";
+  }
+  return "unknown";
+}
+
 size_t ibs_frame_bytes(size_t v, size_t f) { return kHeaderSize + 8 + 8 + 1 + 4 + 4 + v * 12 + f * (12 + 1 + 4); }
 
 std::string encode(const PosesFrame& m) {
@@ -185,7 +197,7 @@ Result<BinaryMessage> decode_binary(std::string_view bytes) {
           p.position = r.vec3();
           for (float& q : p.orientation) q = r.finite();
           const uint8_t st = r.get<uint8_t>();
-          if (st > static_cast<uint8_t>(PartStatus::missing)) r.fail("part status " + std::to_string(st) + " unknown");
+          if (st > static_cast<uint8_t>(kLastPartStatus)) r.fail("part status " + std::to_string(st) + " unknown");
           p.status = static_cast<PartStatus>(st);
         }
         if (!std::isfinite(m.time)) r.fail("time is not finite");

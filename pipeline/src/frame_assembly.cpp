@@ -65,20 +65,26 @@ void FrameAssembler::emit(std::vector<RigFrame>& out) {
   f.time = current_time_;
   f.frame_no = *current_frame_;
 
-  // The usable reading of sensor `id` this frame, holding its last pose for a few frames.
-  auto reading = [&](uint16_t id) -> std::optional<Pose> {
+  // The usable reading of sensor `id` this frame, holding its last pose for a few frames;
+  // `reported` gets what the sensor said (invalid: a pose this assembler rejected).
+  auto reading = [&](uint16_t id, SensorStatus& reported) -> std::optional<Pose> {
     SensorState& st = state_[id];
     auto it = current_.find(id);
+    reported = SensorStatus::missing;
     if (it != current_.end()) {
       const SensorSample& s = it->second;
       const bool usable = s.status == SensorStatus::ok || s.status == SensorStatus::distorted;
+      reported = s.status;
       if (usable && accept(s)) {
         st.last = {s.position, s.orientation.normalized()};
         st.have = true;
         st.missing_run = 0;
         return st.last;
       }
-      if (usable || s.status == SensorStatus::invalid) ++stats_.rejected;
+      if (usable || s.status == SensorStatus::invalid) {
+        ++stats_.rejected;
+        reported = SensorStatus::invalid;
+      }
     }
     if (st.have && st.missing_run < cfg_.hold_frames) {
       ++st.missing_run;
@@ -92,22 +98,29 @@ void FrameAssembler::emit(std::vector<RigFrame>& out) {
   bool all_valid = true;
   for (int b = 0; b < kBoneCount; ++b) {
     const BoneSpec& spec = rig_.bones[b];
+    f.part_status[b] = SensorStatus::missing;
     if (!spec.sensor) {
       all_valid = false;
       continue;
     }
-    if (auto p = reading(*spec.sensor)) {
+    if (auto p = reading(*spec.sensor, f.part_status[b])) {
       f.bones[b] = bone_pose_from(*p, spec.sensor_in_bone);
       f.bone_valid[b] = true;
     } else {
       all_valid = false;
     }
   }
+  f.part_status[kBoneCount] = SensorStatus::missing;
   if (rig_.object) {
     std::vector<Eigen::Vector3d> ps;
     std::vector<Eigen::Quaterniond> qs;
+    SensorStatus& worst = f.part_status[kBoneCount];
+    worst = SensorStatus::ok;
     for (const auto& os : rig_.object->sensors) {
-      if (auto p = reading(os.id)) {
+      SensorStatus reported = SensorStatus::missing;
+      const auto p = reading(os.id, reported);
+      worst = worse_status(worst, reported);
+      if (p) {
         Pose o = bone_pose_from(*p, os.sensor_in_object);
         ps.push_back(o.position);
         qs.push_back(o.orientation);

@@ -19,6 +19,9 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 
 extern "C" {
@@ -134,6 +137,298 @@ Status check_sites(const std::vector<Eigen::Vector3d>& pts) {
   return {};
 }
 
+// The ridges of one Delaunay triangulation (the diagram's dual): every body-object edge's ring
+// of tetrahedra, walked around it, gives its Voronoi polygon; cut back by the left-out sites,
+// oriented and measured. Appends to `ibs`.
+class RidgeBuilder {
+ public:
+  RidgeBuilder(const IbsSites& sites, qhT* qh, Ibs& ibs)
+      : sites_(sites), qh_(qh), ibs_(ibs), n_(static_cast<int>(sites.points.size())),
+        body_end_(sites.body), object_end_(sites.body + sites.object), left_out_(sites.left_out),
+        centre_of_(qh->facet_id + 1, -1) {}
+
+  void run() {
+    for (const EdgeRef& e : body_object_edges()) {
+      if (!walk(e)) {
+        ++ibs_.dropped_open;
+        continue;
+      }
+      add_ridge(e);
+    }
+  }
+
+ private:
+  struct EdgeRef {
+    int b, o;
+    facetT* f;
+  };
+
+  // Site kinds: 0 body, 1 object, 2 shell, 3 the point at infinity (id n, from Qz).
+  int kind(int id) const { return id < body_end_ ? 0 : id < object_end_ ? 1 : id < n_ ? 2 : 3; }
+
+  // The point ids of a tetrahedron's 4 vertices; returns how many it has (5: more than 4).
+  int ids_of(facetT* f, int* ids) const {
+    qhT* qh = qh_;
+    int k = 0;
+    vertexT *vertex, **vertexp;
+    FOREACHvertex_(f->vertices) {
+      if (k == 4) return 5;
+      ids[k++] = qh_pointid(qh, vertex->point);
+    }
+    return k;
+  }
+
+  // Every body-object Delaunay edge once, with one tetrahedron that holds it.
+  std::vector<EdgeRef> body_object_edges() const {
+    qhT* qh = qh_;
+    std::vector<EdgeRef> edges;
+    facetT* facet;
+    FORALLfacets {
+      if (facet->upperdelaunay) continue;
+      int ids[4];
+      if (ids_of(facet, ids) != 4) continue;
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+          if (kind(ids[i]) == 0 && kind(ids[j]) == 1) edges.push_back({ids[i], ids[j], facet});
+    }
+    std::sort(edges.begin(), edges.end(), [](const EdgeRef& a, const EdgeRef& b) {
+      return a.b != b.b ? a.b < b.b : a.o < b.o;
+    });
+    edges.erase(std::unique(edges.begin(), edges.end(),
+                            [](const EdgeRef& a, const EdgeRef& b) { return a.b == b.b && a.o == b.o; }),
+                edges.end());
+    return edges;
+  }
+
+  // A tetrahedron's circumcentre, computed once, by facet id: its index in ibs.vertices, or -2
+  // (degenerate: a flat tetrahedron). Per vertex: whether its tetrahedron has a shell site, and
+  // its squared circumradius.
+  int centre(facetT* f, const int* ids) {
+    int& slot = centre_of_[f->id];
+    if (slot != -1) return slot;
+    const auto& pts = sites_.points;
+    const Eigen::Vector3d& a = pts[ids[0]];
+    const Eigen::Vector3d u = pts[ids[1]] - a, v = pts[ids[2]] - a, w = pts[ids[3]] - a;
+    const Eigen::Vector3d vw = v.cross(w), wu = w.cross(u), uv = u.cross(v);
+    const double det = u.dot(vw);
+    if (!(std::abs(det) > 1e-14 * u.norm() * v.norm() * w.norm())) return slot = -2;
+    const Eigen::Vector3d c = a + (u.squaredNorm() * vw + v.squaredNorm() * wu + w.squaredNorm() * uv) / (2.0 * det);
+    if (!c.allFinite()) return slot = -2;
+    slot = static_cast<int>(ibs_.vertices.size());
+    ibs_.vertices.push_back(c);
+    bool shell = false;
+    for (int k = 0; k < 4; ++k) shell = shell || kind(ids[k]) == 2;
+    vertex_shell_.push_back(shell);
+    vertex_r2_.push_back((c - a).squaredNorm());
+    return slot;
+  }
+
+  // The left-out sites inside vertex v's circumsphere (those that would have cut it away),
+  // looked up once.
+  void near_vertex(int v) {
+    if (static_cast<int>(near_first_.size()) <= v) {
+      near_first_.resize(ibs_.vertices.size() + 1, -1);
+      near_count_.resize(ibs_.vertices.size() + 1, 0);
+    }
+    if (near_first_[v] < 0) {
+      near_first_[v] = static_cast<int>(near_ids_.size());
+      left_out_.inside(ibs_.vertices[v], vertex_r2_[v] * (1.0 + 1e-9), near_ids_);
+      near_count_[v] = static_cast<int>(near_ids_.size()) - near_first_[v];
+    }
+  }
+
+  // The tetrahedron after `cur` around edge (b, o), leaving through face (b, o, x), or null.
+  facetT* next_around(facetT* cur, const EdgeRef& e, int kp, int x) const {
+    auto holds = [&](facetT* f) {
+      int fid[4];
+      if (ids_of(f, fid) != 4) return false;
+      int hits = 0;
+      for (int id : fid) hits += (id == e.b) + (id == e.o) + (id == x);
+      return hits == 3;
+    };
+    // For a simplicial facet, neighbour k is opposite vertex k. Check it holds b, o and x, and
+    // search the neighbours if qhull ordered otherwise.
+    facetT* next = SETelemt_(cur->neighbors, kp, facetT);
+    if (next && holds(next)) return next;
+    facetT *neighbor, **neighborp;
+    FOREACHneighbor_(cur) {
+      if (neighbor != cur && holds(neighbor)) return neighbor;
+    }
+    return nullptr;
+  }
+
+  // Walks the ring of tetrahedra around edge e into ring_ (their circumcentres); false when the
+  // ridge is open (unbounded, or on the shell with nothing to cut it back) or has under 3 corners.
+  bool walk(const EdgeRef& e) {
+    ring_.clear();
+    int ids[4];
+    ids_of(e.f, ids);
+    int pivot = -1;
+    for (int id : ids)
+      if (id != e.b && id != e.o) pivot = id;  // enter as if through face (b, o, pivot)
+    facetT* cur = e.f;
+    bool shell = false;
+    for (int step = 0; step < 4096; ++step) {
+      if (cur->upperdelaunay || ids_of(cur, ids) != 4) return false;
+      int x = -1, kp = -1;
+      bool open = false;
+      for (int k = 0; k < 4; ++k) {
+        if (kind(ids[k]) == 3) open = true;  // the point at infinity
+        if (kind(ids[k]) == 2) shell = true;
+        if (ids[k] == pivot) kp = k;
+        else if (ids[k] != e.b && ids[k] != e.o) x = ids[k];
+      }
+      // Without left-out sites a ridge that touches the shell is dropped as it is; with them
+      // it is walked on, since cutting it back may leave it clear of the shell.
+      if (shell && sites_.left_out.empty()) open = true;
+      if (open || kp < 0 || x < 0) return false;
+      // A flat tetrahedron (from triangulating a merged cospherical region) has no centre
+      // of its own; its region's centre is that of its neighbours in the same region.
+      const int c = centre(cur, ids);
+      if (c >= 0 && (ring_.empty() || ring_.back() != c)) ring_.push_back(c);
+      facetT* next = next_around(cur, e, kp, x);
+      if (!next) return false;
+      pivot = x;
+      cur = next;
+      if (cur == e.f) return ring_.size() >= 3;
+    }
+    return false;  // did not close (step limit): never loop forever
+  }
+
+  // Cuts poly_ back to where no left-out site is nearer than body site pb: the ridge of the full
+  // diagram. (A convex polygon meets the half-space nearer a site s iff one of its vertices
+  // does, so the sites inside the vertices' circumspheres are all that can cut it.) Returns
+  // false, counted, when nothing or only a ridge on the shell is left.
+  bool cut_back(const Eigen::Vector3d& pb) {
+    cut_.clear();
+    for (int v : ring_) {
+      near_vertex(v);
+      for (int k = 0; k < near_count_[v]; ++k) cut_.push_back(near_ids_[near_first_[v] + k]);
+    }
+    std::sort(cut_.begin(), cut_.end());
+    cut_.erase(std::unique(cut_.begin(), cut_.end()), cut_.end());
+    for (int q : cut_) {
+      clip(pb, sites_.left_out[q]);
+      if (poly_.size() < 3) break;
+    }
+    if (!cut_.empty()) ++ibs_.clipped;
+    if (poly_.size() < 3) {
+      ++ibs_.dropped_clipped;
+      return false;
+    }
+    for (int t : tag_)
+      if (t >= 0 && vertex_shell_[t]) {
+        ++ibs_.dropped_open;
+        return false;
+      }
+    return true;
+  }
+
+  // Keeps the part of poly_ with |x - b| <= |x - s|: (x - (b + s) / 2) . (s - b) <= 0.
+  void clip(const Eigen::Vector3d& pb, const Eigen::Vector3d& ps) {
+    const Eigen::Vector3d nrm = ps - pb, mid = 0.5 * (ps + pb);
+    next_poly_.clear();
+    next_tag_.clear();
+    const size_t m = poly_.size();
+    for (size_t k = 0; k < m; ++k) {
+      const Eigen::Vector3d& p0 = poly_[k];
+      const Eigen::Vector3d& p1 = poly_[(k + 1) % m];
+      const double d0 = (p0 - mid).dot(nrm), d1 = (p1 - mid).dot(nrm);
+      if (d0 <= 0.0) {
+        next_poly_.push_back(p0);
+        next_tag_.push_back(tag_[k]);
+      }
+      if ((d0 < 0.0 && d1 > 0.0) || (d0 > 0.0 && d1 < 0.0)) {
+        next_poly_.push_back(p0 + (d0 / (d0 - d1)) * (p1 - p0));
+        next_tag_.push_back(-1);
+      }
+    }
+    poly_.swap(next_poly_);
+    tag_.swap(next_tag_);
+  }
+
+  // poly_'s signed area about `normal` and its first moment, fanned from its first vertex.
+  std::pair<double, Eigen::Vector3d> fan(const Eigen::Vector3d& normal) const {
+    double signed_area = 0.0;
+    Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+    const Eigen::Vector3d& p0 = poly_[0];
+    for (size_t k = 1; k + 1 < poly_.size(); ++k) {
+      const Eigen::Vector3d& p1 = poly_[k];
+      const Eigen::Vector3d& p2 = poly_[k + 1];
+      const double a = 0.5 * (p1 - p0).cross(p2 - p0).dot(normal);
+      signed_area += a;
+      moment += a * (p0 + p1 + p2) / 3.0;
+    }
+    return {signed_area, moment};
+  }
+
+  // The ridge of walked edge e: cut back, started at a canonical vertex, counter-clockwise
+  // about its normal, measured, and appended with its new vertices.
+  void add_ridge(const EdgeRef& e) {
+    IbsRidge r;
+    r.body_site = e.b;
+    r.object_site = e.o;
+    const Eigen::Vector3d& pb = sites_.points[e.b];
+    const Eigen::Vector3d& po = sites_.points[e.o];
+    const double sep = (po - pb).norm();
+    if (!(sep > 0.0)) return;
+    r.normal = (po - pb) / sep;
+    if (ring_.size() > 1 && ring_.front() == ring_.back()) ring_.pop_back();
+    poly_.clear();
+    tag_.clear();
+    for (int v : ring_) {
+      poly_.push_back(ibs_.vertices[v]);
+      tag_.push_back(v);
+    }
+    if (!sites_.left_out.empty() && !cut_back(pb)) return;
+    // Start at the vertex lowest along a fixed generic direction: a start that does not depend
+    // on where qhull's facet list put the walk's first tetrahedron, nor on sites left out
+    // elsewhere, so a ridge gets the same area, centre and fan triangles (hence PFH points) in
+    // any diagram it is a ridge of.
+    const Eigen::Vector3d start_dir = Eigen::Vector3d(1.0, 1.6180339887, 2.6180339887).normalized();
+    size_t first = 0;
+    for (size_t k = 1; k < poly_.size(); ++k)
+      if (poly_[k].dot(start_dir) < poly_[first].dot(start_dir)) first = k;
+    std::rotate(poly_.begin(), poly_.begin() + first, poly_.end());
+    std::rotate(tag_.begin(), tag_.begin() + first, tag_.end());
+    auto [signed_area, moment] = fan(r.normal);
+    if (!(std::abs(signed_area) > 0.0)) return;  // degenerate polygon: no surface
+    if (signed_area < 0) {  // counter-clockwise about n, from the same start
+      std::reverse(poly_.begin() + 1, poly_.end());
+      std::reverse(tag_.begin() + 1, tag_.end());
+      std::tie(signed_area, moment) = fan(r.normal);
+    }
+    r.area = std::abs(signed_area);
+    r.centre = moment / signed_area;
+    r.distance = (r.centre - pb).norm();
+    r.first = static_cast<int>(ibs_.polygon.size());
+    r.count = static_cast<int>(poly_.size());
+    for (size_t k = 0; k < poly_.size(); ++k) {
+      if (tag_[k] < 0) {
+        tag_[k] = static_cast<int>(ibs_.vertices.size());
+        ibs_.vertices.push_back(poly_[k]);
+        vertex_shell_.push_back(0);
+        vertex_r2_.push_back((poly_[k] - pb).squaredNorm());
+      }
+      ibs_.polygon.push_back(tag_[k]);
+    }
+    ibs_.ridges.push_back(r);
+  }
+
+  const IbsSites& sites_;
+  qhT* qh_;
+  Ibs& ibs_;
+  const int n_, body_end_, object_end_;
+  const LeftOutTree left_out_;
+  std::vector<int> centre_of_;  // by facet id: -1 not yet, -2 degenerate, else a vertex
+  std::vector<char> vertex_shell_;
+  std::vector<double> vertex_r2_;
+  std::vector<int> near_first_, near_count_, near_ids_;
+  std::vector<int> ring_, cut_;
+  std::vector<Eigen::Vector3d> poly_, next_poly_;
+  std::vector<int> tag_, next_tag_;  // per polygon vertex: its index in ibs.vertices, or -1 (new)
+};
+
 }  // namespace
 
 Result<int> delaunay_only(const std::vector<Eigen::Vector3d>& points) {
@@ -148,270 +443,12 @@ Result<Ibs> compute_ibs(const IbsSites& sites) {
   if (auto s = check_sites(sites.left_out); !s) return Error{"left-out " + s.error().message, "ibs", {}, {}};
   Ibs ibs;
   if (sites.body <= 0 || sites.object <= 0) return ibs;  // nothing to bisect
-  const int n = static_cast<int>(sites.points.size());
-  const int body_end = sites.body, object_end = sites.body + sites.object;
   const auto t0 = std::chrono::steady_clock::now();
   auto run = delaunay(sites.points);
   ibs.qhull_seconds = seconds_since(t0);
   if (!run->ok()) return run->error();
   const auto t1 = std::chrono::steady_clock::now();
-  qhT* qh = run->qh();
-
-  // Site kinds: 0 body, 1 object, 2 shell, 3 the point at infinity (id n, from Qz).
-  auto kind = [&](int id) { return id < body_end ? 0 : id < object_end ? 1 : id < n ? 2 : 3; };
-  auto ids_of = [&](facetT* f, int* ids) {
-    int k = 0;
-    vertexT *vertex, **vertexp;
-    FOREACHvertex_(f->vertices) {
-      if (k == 4) return 5;
-      ids[k++] = qh_pointid(qh, vertex->point);
-    }
-    return k;
-  };
-
-  // Every body-object Delaunay edge once, with one tetrahedron that holds it.
-  struct EdgeRef {
-    int b, o;
-    facetT* f;
-  };
-  std::vector<EdgeRef> edges;
-  facetT* facet;
-  FORALLfacets {
-    if (facet->upperdelaunay) continue;
-    int ids[4];
-    if (ids_of(facet, ids) != 4) continue;
-    for (int i = 0; i < 4; ++i)
-      for (int j = 0; j < 4; ++j)
-        if (kind(ids[i]) == 0 && kind(ids[j]) == 1) edges.push_back({ids[i], ids[j], facet});
-  }
-  std::sort(edges.begin(), edges.end(), [](const EdgeRef& a, const EdgeRef& b) {
-    return a.b != b.b ? a.b < b.b : a.o < b.o;
-  });
-  edges.erase(std::unique(edges.begin(), edges.end(),
-                          [](const EdgeRef& a, const EdgeRef& b) { return a.b == b.b && a.o == b.o; }),
-              edges.end());
-
-  // Lazily computed circumcentres, by facet id: -1 not yet, -2 degenerate (flat tetrahedron).
-  // Per vertex: whether its tetrahedron has a shell site, and its squared circumradius.
-  std::vector<int> centre_of(qh->facet_id + 1, -1);
-  std::vector<char> vertex_shell;
-  std::vector<double> vertex_r2;
-  auto centre = [&](facetT* f, const int* ids) {
-    int& slot = centre_of[f->id];
-    if (slot != -1) return slot;
-    const Eigen::Vector3d& a = sites.points[ids[0]];
-    const Eigen::Vector3d u = sites.points[ids[1]] - a, v = sites.points[ids[2]] - a,
-                          w = sites.points[ids[3]] - a;
-    const Eigen::Vector3d vw = v.cross(w), wu = w.cross(u), uv = u.cross(v);
-    const double det = u.dot(vw);
-    if (!(std::abs(det) > 1e-14 * u.norm() * v.norm() * w.norm())) return slot = -2;
-    const Eigen::Vector3d c =
-        a + (u.squaredNorm() * vw + v.squaredNorm() * wu + w.squaredNorm() * uv) / (2.0 * det);
-    if (!c.allFinite()) return slot = -2;
-    slot = static_cast<int>(ibs.vertices.size());
-    ibs.vertices.push_back(c);
-    bool shell = false;
-    for (int k = 0; k < 4; ++k) shell = shell || kind(ids[k]) == 2;
-    vertex_shell.push_back(shell);
-    vertex_r2.push_back((c - a).squaredNorm());
-    return slot;
-  };
-
-  // Left-out sites: a k-d tree, and per vertex the left-out sites inside its circumsphere
-  // (those that would have cut it away), looked up once.
-  const LeftOutTree left_out(sites.left_out);
-  std::vector<int> near_first, near_count, near_ids;
-  auto near_vertex = [&](int v) {
-    if (static_cast<int>(near_first.size()) <= v) {
-      near_first.resize(ibs.vertices.size() + 1, -1);
-      near_count.resize(ibs.vertices.size() + 1, 0);
-    }
-    if (near_first[v] < 0) {
-      near_first[v] = static_cast<int>(near_ids.size());
-      left_out.inside(ibs.vertices[v], vertex_r2[v] * (1.0 + 1e-9), near_ids);
-      near_count[v] = static_cast<int>(near_ids.size()) - near_first[v];
-    }
-  };
-
-  // A fixed generic direction: every ridge polygon starts at its vertex lowest along it.
-  const Eigen::Vector3d start_dir = Eigen::Vector3d(1.0, 1.6180339887, 2.6180339887).normalized();
-
-  std::vector<int> ring, cut;
-  std::vector<Eigen::Vector3d> poly, next_poly;
-  std::vector<int> tag, next_tag;  // per polygon vertex: its index in ibs.vertices, or -1 (new)
-  for (const EdgeRef& e : edges) {
-    ring.clear();
-    int ids[4];
-    ids_of(e.f, ids);
-    int pivot = -1;
-    for (int id : ids)
-      if (id != e.b && id != e.o) pivot = id;  // enter as if through face (b, o, pivot)
-    facetT* cur = e.f;
-    bool open = false, shell = false;
-    for (int step = 0; step < 4096; ++step) {
-      if (cur->upperdelaunay || ids_of(cur, ids) != 4) {
-        open = true;
-        break;
-      }
-      int x = -1, kp = -1;
-      for (int k = 0; k < 4; ++k) {
-        if (kind(ids[k]) == 3) open = true;  // the point at infinity
-        if (kind(ids[k]) == 2) shell = true;
-        if (ids[k] == pivot) kp = k;
-        else if (ids[k] != e.b && ids[k] != e.o) x = ids[k];
-      }
-      // Without left-out sites a ridge that touches the shell is dropped as it is; with them
-      // it is walked on, since cutting it back may leave it clear of the shell.
-      if (shell && sites.left_out.empty()) open = true;
-      if (open || kp < 0 || x < 0) {
-        open = true;
-        break;
-      }
-      // A flat tetrahedron (from triangulating a merged cospherical region) has no centre
-      // of its own; its region's centre is that of its neighbours in the same region.
-      const int c = centre(cur, ids);
-      if (c >= 0 && (ring.empty() || ring.back() != c)) ring.push_back(c);
-      // Leave through face (b, o, x): for a simplicial facet, neighbour k is opposite vertex
-      // k. Check it holds b, o and x, and search the neighbours if qhull ordered otherwise.
-      auto holds = [&](facetT* f) {
-        int fid[4];
-        if (ids_of(f, fid) != 4) return false;
-        int hits = 0;
-        for (int id : fid) hits += (id == e.b) + (id == e.o) + (id == x);
-        return hits == 3;
-      };
-      facetT* next = SETelemt_(cur->neighbors, kp, facetT);
-      if (!next || !holds(next)) {
-        next = nullptr;
-        facetT *neighbor, **neighborp;
-        FOREACHneighbor_(cur) {
-          if (neighbor != cur && holds(neighbor)) {
-            next = neighbor;
-            break;
-          }
-        }
-      }
-      if (!next) {
-        open = true;
-        break;
-      }
-      pivot = x;
-      cur = next;
-      if (cur == e.f) break;
-    }
-    if (cur != e.f) open = true;  // did not close (step limit): never loop forever
-    if (open || ring.size() < 3) {
-      ++ibs.dropped_open;
-      continue;
-    }
-    IbsRidge r;
-    r.body_site = e.b;
-    r.object_site = e.o;
-    const Eigen::Vector3d& pb = sites.points[e.b];
-    const Eigen::Vector3d& po = sites.points[e.o];
-    const double sep = (po - pb).norm();
-    if (!(sep > 0.0)) continue;
-    r.normal = (po - pb) / sep;
-    if (ring.size() > 1 && ring.front() == ring.back()) ring.pop_back();
-    poly.clear();
-    tag.clear();
-    for (int v : ring) {
-      poly.push_back(ibs.vertices[v]);
-      tag.push_back(v);
-    }
-    // Cut back to where no left-out site is nearer than b and o: the ridge of the full
-    // diagram. (A convex polygon meets the half-space nearer a site s iff one of its vertices
-    // does, so the sites inside the vertices' circumspheres are all that can cut it.)
-    if (!sites.left_out.empty()) {
-      cut.clear();
-      for (int v : ring) {
-        near_vertex(v);
-        for (int k = 0; k < near_count[v]; ++k) cut.push_back(near_ids[near_first[v] + k]);
-      }
-      std::sort(cut.begin(), cut.end());
-      cut.erase(std::unique(cut.begin(), cut.end()), cut.end());
-      for (int q : cut) {
-        // Keep x with |x - b| <= |x - s|: (x - (b + s) / 2) . (s - b) <= 0.
-        const Eigen::Vector3d& ps = sites.left_out[q];
-        const Eigen::Vector3d nrm = ps - pb, mid = 0.5 * (ps + pb);
-        next_poly.clear();
-        next_tag.clear();
-        const size_t m = poly.size();
-        for (size_t k = 0; k < m; ++k) {
-          const Eigen::Vector3d& p0 = poly[k];
-          const Eigen::Vector3d& p1 = poly[(k + 1) % m];
-          const double d0 = (p0 - mid).dot(nrm), d1 = (p1 - mid).dot(nrm);
-          if (d0 <= 0.0) {
-            next_poly.push_back(p0);
-            next_tag.push_back(tag[k]);
-          }
-          if ((d0 < 0.0 && d1 > 0.0) || (d0 > 0.0 && d1 < 0.0)) {
-            next_poly.push_back(p0 + (d0 / (d0 - d1)) * (p1 - p0));
-            next_tag.push_back(-1);
-          }
-        }
-        poly.swap(next_poly);
-        tag.swap(next_tag);
-        if (poly.size() < 3) break;
-      }
-      if (!cut.empty()) ++ibs.clipped;
-      if (poly.size() < 3) {
-        ++ibs.dropped_clipped;
-        continue;
-      }
-      bool touches_shell = false;
-      for (int t : tag) touches_shell = touches_shell || (t >= 0 && vertex_shell[t]);
-      if (touches_shell) {
-        ++ibs.dropped_open;
-        continue;
-      }
-    }
-    // Start at the vertex lowest along start_dir: a start that does not depend on where
-    // qhull's facet list put the walk's first tetrahedron, nor on sites left out elsewhere,
-    // so a ridge gets the same area, centre and fan triangles (hence PFH points) in any
-    // diagram it is a ridge of.
-    size_t first = 0;
-    for (size_t k = 1; k < poly.size(); ++k)
-      if (poly[k].dot(start_dir) < poly[first].dot(start_dir)) first = k;
-    std::rotate(poly.begin(), poly.begin() + first, poly.end());
-    std::rotate(tag.begin(), tag.begin() + first, tag.end());
-    double signed_area = 0.0;
-    Eigen::Vector3d moment = Eigen::Vector3d::Zero();
-    auto fan = [&] {
-      signed_area = 0.0;
-      moment.setZero();
-      const Eigen::Vector3d& p0 = poly[0];
-      for (size_t k = 1; k + 1 < poly.size(); ++k) {
-        const Eigen::Vector3d& p1 = poly[k];
-        const Eigen::Vector3d& p2 = poly[k + 1];
-        const double a = 0.5 * (p1 - p0).cross(p2 - p0).dot(r.normal);
-        signed_area += a;
-        moment += a * (p0 + p1 + p2) / 3.0;
-      }
-    };
-    fan();
-    if (!(std::abs(signed_area) > 0.0)) continue;  // degenerate polygon: no surface
-    if (signed_area < 0) {  // counter-clockwise about n, from the same start
-      std::reverse(poly.begin() + 1, poly.end());
-      std::reverse(tag.begin() + 1, tag.end());
-      fan();
-    }
-    r.area = std::abs(signed_area);
-    r.centre = moment / signed_area;
-    r.distance = (r.centre - pb).norm();
-    r.first = static_cast<int>(ibs.polygon.size());
-    r.count = static_cast<int>(poly.size());
-    for (size_t k = 0; k < poly.size(); ++k) {
-      if (tag[k] < 0) {
-        tag[k] = static_cast<int>(ibs.vertices.size());
-        ibs.vertices.push_back(poly[k]);
-        vertex_shell.push_back(0);
-        vertex_r2.push_back((poly[k] - pb).squaredNorm());
-      }
-      ibs.polygon.push_back(tag[k]);
-    }
-    ibs.ridges.push_back(r);
-  }
+  RidgeBuilder(sites, run->qh(), ibs).run();
   ibs.walk_seconds = seconds_since(t1);
   return ibs;
 }

@@ -344,8 +344,26 @@ std::optional<Candidate> OnlineRecognizer::best_candidate() const {
   std::optional<Candidate> best;
   for (const Track& tr : tracks_)
     if (std::isfinite(tr.last_ratio) && (!best || tr.last_ratio < best->score))
-      best = Candidate{tr.aligner.tpl().label, tr.last_ratio, tr.aligner.tpl().clip_id};
+      best = Candidate{tr.aligner.tpl().label, tr.last_ratio, tr.aligner.tpl().clip_id, tr.threshold};
   return best;
+}
+
+std::vector<Candidate> OnlineRecognizer::class_candidates() const {
+  std::map<std::string, Candidate> best;
+  for (const auto& [label, threshold] : thresholds_)
+    best[label] = Candidate{label, std::numeric_limits<double>::infinity(), 0, threshold};
+  for (const Track& tr : tracks_) {
+    auto it = best.find(tr.aligner.tpl().label);
+    if (it != best.end() && tr.last_ratio < it->second.score) {
+      it->second.score = tr.last_ratio;
+      it->second.clip = tr.aligner.tpl().clip_id;
+      it->second.threshold = tr.threshold;
+    }
+  }
+  std::vector<Candidate> out;
+  out.reserve(best.size());
+  for (auto& [label, c] : best) out.push_back(std::move(c));
+  return out;
 }
 
 }  // namespace bisector::recognizer

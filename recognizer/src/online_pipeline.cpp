@@ -322,7 +322,10 @@ struct OnlinePipeline::Impl {
         Tick t;
         t.counters = snapshot();
         t.stream_time = t.counters.stream_seconds;
-        if (recognizer) t.candidate = recognizer->best_candidate();
+        if (recognizer) {
+          t.candidate = recognizer->best_candidate();
+          t.classes = recognizer->class_candidates();
+        }
         for (EventSink* s : sinks) s->on_tick(t);
       }
     }

@@ -34,7 +34,7 @@ TEST_CASE("poses frames round-trip with every part") {
   for (size_t i = 0; i < m.parts.size(); ++i) {
     m.parts[i].position = {0.1f * static_cast<float>(i), -1.0f, 2.5f};
     m.parts[i].orientation = {0.5f, 0.5f, -0.5f, 0.5f};
-    m.parts[i].status = i % 3 ? PartStatus::ok : PartStatus::missing;
+    m.parts[i].status = static_cast<PartStatus>(i % (static_cast<size_t>(kLastPartStatus) + 1));
   }
   const std::string b = encode(m);
   CHECK(b.size() == kHeaderSize + 17 + 15 * 29);
@@ -87,6 +87,16 @@ TEST_CASE("the encoder refuses frames that break the schema") {
 
 TEST_CASE("bad binary input is an error naming the offset") {
   const std::string good = encode(small_ibs());
+  SECTION("a part status past the last one") {
+    std::string b = encode(PosesFrame{});
+    const size_t status_at = kHeaderSize + 17 + 28;  // the first part's status byte
+    b[status_at] = static_cast<char>(static_cast<uint8_t>(kLastPartStatus) + 1);
+    auto d = decode_binary(b);
+    REQUIRE_FALSE(d.ok());
+    CHECK_THAT(d.error().message, Catch::Contains("part status 6 unknown"));
+    b[status_at] = static_cast<char>(kLastPartStatus);
+    CHECK(decode_binary(b).ok());
+  }
   SECTION("every truncation") {
     for (size_t n = 0; n < good.size(); ++n) CHECK_FALSE(decode_binary(good.substr(0, n)).ok());
   }
@@ -100,8 +110,9 @@ TEST_CASE("bad binary input is an error naming the offset") {
     b[0] = 'X';
     CHECK_THAT(decode_binary(b).error().message, Catch::Contains("BSMN"));
     b = good;
-    b[4] = 2;
-    CHECK_THAT(decode_binary(b).error().message, Catch::Contains("schema version 2"));
+    b[4] = static_cast<char>(kSchemaVersion + 1);
+    CHECK_THAT(decode_binary(b).error().message,
+               Catch::Contains("schema version " + std::to_string(kSchemaVersion + 1)));
     b = good;
     b[6] = 9;
     auto d = decode_binary(b);

@@ -175,3 +175,53 @@ TEST_CASE("assemble_frames gives what a FrameAssembler fed sample by sample give
     CHECK(whole[i].bone_valid == inc[i].bone_valid);
   }
 }
+
+TEST_CASE("each part carries what its sensor reported, the object the worst of its sensors",
+          "[assembly]") {
+  const uint16_t head = sensor_of(Bone::head), hand = sensor_of(Bone::left_hand);
+  const int hi = static_cast<int>(Bone::head), li = static_cast<int>(Bone::left_hand);
+  const auto& obj = rig().object->sensors;
+  REQUIRE(obj.size() == 2);
+  auto flagged = [&](uint64_t frame, SensorStatus head_status, SensorStatus obj0_status, int skip = -1) {
+    auto f = device_frame(frame, skip);
+    for (auto& s : f) {
+      if (s.sensor_id == head) s.status = head_status;
+      if (s.sensor_id == obj[0].id) s.status = obj0_status;
+    }
+    return f;
+  };
+  LiveConfig cfg;
+  cfg.hold_frames = 1;
+  FrameAssembler a(rig(), cfg);
+  auto nan_head = device_frame(4);
+  for (auto& s : nan_head)
+    if (s.sensor_id == head) s.position.x() = std::numeric_limits<double>::quiet_NaN();
+  const auto out = run(a, {device_frame(1), flagged(2, SensorStatus::distorted, SensorStatus::out_of_range),
+                           flagged(3, SensorStatus::out_of_range, SensorStatus::ok, hand), nan_head,
+                           device_frame(5, hand), device_frame(6, hand)});
+  REQUIRE(out.size() == 6);
+  for (const auto s : out[0].part_status) CHECK(s == SensorStatus::ok);
+  // Distorted: used as it is; out of range: not used (the object from its other sensor).
+  CHECK(out[1].part_status[hi] == SensorStatus::distorted);
+  CHECK(out[1].bone_valid[hi]);
+  CHECK(out[1].part_status[kBoneCount] == SensorStatus::out_of_range);
+  CHECK(out[1].object_valid);
+  // Out of range: the last pose held; a sensor that did not report is missing.
+  CHECK(out[2].part_status[hi] == SensorStatus::out_of_range);
+  CHECK(out[2].bone_valid[hi]);
+  CHECK(out[2].part_status[li] == SensorStatus::missing);
+  CHECK(out[2].part_status[kBoneCount] == SensorStatus::ok);
+  // A pose the assembler rejects (NaN) is invalid, whatever the device said.
+  CHECK(out[3].part_status[hi] == SensorStatus::invalid);
+  CHECK(out[5].part_status[li] == SensorStatus::missing);
+  CHECK_FALSE(out[5].bone_valid[li]);  // past hold_frames
+}
+
+TEST_CASE("worse_status orders ok < distorted < out_of_range < invalid < missing", "[assembly]") {
+  const SensorStatus order[] = {SensorStatus::ok, SensorStatus::distorted, SensorStatus::out_of_range,
+                                SensorStatus::invalid, SensorStatus::missing};
+  for (size_t i = 0; i < 5; ++i)
+    for (size_t j = 0; j < 5; ++j) {
+      CHECK(worse_status(order[i], order[j]) == order[std::max(i, j)]);
+    }
+}

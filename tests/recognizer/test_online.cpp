@@ -5,6 +5,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <functional>
 #include <random>
 #include <thread>
@@ -218,6 +219,50 @@ TEST_CASE("the provisional label names the ongoing interaction before its event 
   CHECK(early.right == 1);
   CHECK(early.per_class.at("pick_up").tp == 1);
   CHECK(early.per_class.at("put_down").fn == 1);
+}
+
+TEST_CASE("class candidates: every class with a threshold, its best template's alignment now") {
+  PipelineConfig cfg;
+  cfg.keyframes.threshold = 0.01;
+  std::vector<Template> tpls = {
+      tpl_of(1, "pick_up", {0.1, 0.3, 0.5, 0.7}, 0.0, 0.2),
+      tpl_of(2, "pick_up", {0.15, 0.35, 0.55, 0.75}, 0.0, 0.2),
+      tpl_of(3, "put_down", {0.7, 0.5, 0.3, 0.1}, 0.0, 0.2),
+  };
+  std::map<std::string, double> thr = {{"pick_up", 0.01}, {"put_down", 0.02}, {"step_over", 0.05}};
+  tpls.push_back(tpl_of(4, "push", {0.2, 0.4}, 0.0, 0.2));  // a class without a threshold
+  OnlineRecognizer rec(tpls, thr, cfg, {});
+  auto before = rec.class_candidates();
+  REQUIRE(before.size() == 3);  // the thresholded classes, in label order; push never shows
+  CHECK(before[0].label == "pick_up");
+  CHECK(before[1].label == "put_down");
+  CHECK(before[2].label == "step_over");
+  for (const auto& c : before) CHECK(std::isinf(c.score));  // nothing aligned yet
+  CHECK(before[1].threshold == 0.02);
+  CHECK(before[2].threshold == 0.05);  // no templates: always +inf, its threshold still shown
+  double t = 0;
+  auto feed = [&](double x, double dur) {
+    for (double e = t + dur; t < e - 1e-9; t += 0.05) rec.push(feat(x, t));
+  };
+  feed(0.95, 1.0);
+  feed(0.1, 0.2);
+  feed(0.3, 0.2);
+  feed(0.5, 0.2);
+  feed(0.7, 0.2);
+  const auto now = rec.class_candidates();
+  REQUIRE(now.size() == 3);
+  // pick_up: its better template (clip 1, the exact one), under its threshold; it is also the
+  // overall best candidate. put_down aligns too, but far above its threshold.
+  CHECK(now[0].clip == 1);
+  CHECK(now[0].score < 1.0);
+  CHECK(now[0].distance() == Approx(now[0].score * 0.01));
+  const auto best = rec.best_candidate();
+  REQUIRE(best);
+  CHECK(best->label == "pick_up");
+  CHECK(best->score == now[0].score);
+  CHECK(now[1].clip == 3);
+  CHECK(now[1].score > now[0].score);
+  CHECK(std::isinf(now[2].score));
 }
 
 TEST_CASE("the online recognizer reports each occurrence once, however many templates match it") {

@@ -127,8 +127,14 @@ try {
     return seen.size;
   });
   check('the 3-D canvas is not blank (distinct colours)', spread > 20, `${spread} colours`);
-  const bars = await page.$$eval('#bars .bar', (b) => b.length);
-  check('the class bars show', bars > 0, `${bars} bars`);
+  const bars = await page.$$eval('#bars .bar', (b) => b.map((e) => [e.dataset.label, e.dataset.score]));
+  const barLabels = bars.map((b) => b[0]);
+  check('a bar per class, each once, the first event\'s class among them',
+    bars.length > 1 && new Set(barLabels).size === bars.length && barLabels.includes(pageLabel), JSON.stringify(bars));
+  check('the bars carry each class\'s current distance / threshold', bars.some((b) => b[1] !== '' && Number(b[1]) >= 0), JSON.stringify(bars));
+  const parts = await page.$$eval('#parts span', (p) => p.map((e) => e.dataset.status));
+  const known = new Set(['ok', 'distorted', 'held', 'out_of_range', 'missing', 'invalid']);
+  check('every part\'s sensor state is listed by name', parts.length === 15 && parts.every((p) => known.has(p)), JSON.stringify(parts));
   const shots = process.env.BISECTOR_SCREENSHOT_DIR || work;
   fs.mkdirSync(shots, { recursive: true });
   await page.screenshot({ path: path.join(shots, 'monitor-live.png') });

@@ -14,19 +14,24 @@ window.bisectorMonitor = state; // read by the browser test
 function text(el, s) { el.textContent = s; }
 const fmt = (x, d = 2) => (x === null || x === undefined || !isFinite(x) ? '–' : Number(x).toFixed(d));
 
+// Per class, its best alignment ending now: distance / threshold (null: none of its templates
+// aligns yet).
 function showBars(classes) {
   const box = $('bars');
   box.replaceChildren();
   for (const c of classes) {
     const row = document.createElement('div');
-    row.className = 'bar' + (c.age > 3 ? ' stale' : '');
+    row.className = 'bar' + (c.score === null ? ' stale' : '');
     row.dataset.label = c.label;
+    row.dataset.score = c.score === null ? '' : String(c.score);
+    row.title = c.score === null ? `${c.label}: no alignment yet (threshold ${fmt(c.threshold, 3)})`
+      : `${c.label}: distance ${fmt(c.distance, 3)} against threshold ${fmt(c.threshold, 3)} (clip ${c.clip})`;
     const name = document.createElement('span');
     text(name, c.label);
     const track = document.createElement('div');
     track.className = 'track';
     const fill = document.createElement('div');
-    fill.className = 'fill' + (c.score < 1 ? ' under' : '');
+    fill.className = 'fill' + (c.score !== null && c.score < 1 ? ' under' : '');
     // Half the track is the class's threshold: distance / threshold = 1.
     fill.style.width = `${Math.min(100, 50 * Math.max(0, c.score))}%`;
     const limit = document.createElement('div');
@@ -62,7 +67,8 @@ function showParts(parts, names) {
   const box = $('parts');
   box.replaceChildren(...parts.map((s, i) => {
     const d = document.createElement('span');
-    d.className = s === 'ok' ? 'ok' : 'bad';
+    d.className = s === 'ok' ? 'ok' : s === 'distorted' || s === 'held' ? 'warn' : 'bad';
+    d.dataset.status = s;
     text(d, `${names[i] || 'object'}: ${s}`);
     return d;
   }));

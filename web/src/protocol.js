@@ -1,7 +1,10 @@
-// Decoding the monitor's binary frames (docs/monitor.md, schema version 1).
-export const SCHEMA = 1;
+// Decoding the monitor's binary frames (docs/monitor.md, schema version 2).
+export const SCHEMA = 2;
 const MAGIC = 'BSMN';
 export const KIND = { poses: 1, ibs: 2, mesh: 3 };
+// A part's state (PartStatus): the first three have a pose to draw.
+export const PART_STATUS = ['ok', 'missing', 'distorted', 'held', 'out_of_range', 'invalid'];
+const HAS_POSE = new Set(['ok', 'distorted', 'held']);
 
 export function decodeBinary(buf) {
   const dv = new DataView(buf);
@@ -20,8 +23,8 @@ export function decodeBinary(buf) {
     for (let i = 0; i < n; i++) {
       const p = [dv.getFloat32(o, true), dv.getFloat32(o + 4, true), dv.getFloat32(o + 8, true)];
       const q = [dv.getFloat32(o + 12, true), dv.getFloat32(o + 16, true), dv.getFloat32(o + 20, true), dv.getFloat32(o + 24, true)];
-      const ok = dv.getUint8(o + 28) === 0;
-      parts.push({ p, q, ok });
+      const status = PART_STATUS[dv.getUint8(o + 28)] || 'invalid';
+      parts.push({ p, q, status, ok: HAS_POSE.has(status) });
       o += 29;
     }
     return { kind: 'poses', time, parts };

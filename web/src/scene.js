@@ -2,7 +2,8 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
-const STATUS_COLOUR = { ok: 0x9fb4cc, missing: 0xff5a4a };
+// Body cylinders by sensor state (PART_STATUS); a part without a pose keeps its last place.
+export const STATUS_COLOUR = { ok: 0x9fb4cc, distorted: 0xf0b030, held: 0xe8e070, out_of_range: 0xb070e0, missing: 0xff5a4a, invalid: 0xff5a4a };
 // A colour per body region: the golden-angle hue walk keeps neighbours apart at any level.
 function regionColour(r) {
   const c = new THREE.Color();
@@ -73,7 +74,7 @@ export class Scene {
     };
     this.bones.forEach((m, i) => {
       const part = parts[i];
-      m.material.color.setHex(part.ok ? STATUS_COLOUR.ok : STATUS_COLOUR.missing);
+      m.material.color.setHex(STATUS_COLOUR[part.status] ?? STATUS_COLOUR.missing);
       if (part.ok) place(m, part);
     });
     const obj = parts[this.bones.length];

@@ -89,6 +89,8 @@ enum class SensorStatus : uint8_t {
   invalid = 4,       ///< rejected (NaN, non-unit quaternion, parse error)
 };
 std::string_view status_name(SensorStatus s);
+/// The worse of two readings' statuses: ok < distorted < out_of_range < invalid < missing.
+SensorStatus worse_status(SensorStatus a, SensorStatus b);
 
 /// One six-DoF reading of one sensor at one instant.
 struct SensorSample {
@@ -110,6 +112,10 @@ struct RigFrame {
   std::array<bool, kBoneCount> bone_valid{};
   Pose object{};
   bool object_valid = false;
+  /// Per part (the 14 bones in Bone order, then the object): what its sensor reported this
+  /// frame, the object's the worst of its sensors (see worse_status); `missing` when no reading
+  /// came. A valid part whose status is neither ok nor distorted holds its last pose.
+  std::array<SensorStatus, kBoneCount + 1> part_status{};
 
   bool body_valid() const {
     for (bool v : bone_valid)

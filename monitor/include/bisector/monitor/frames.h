@@ -12,6 +12,8 @@
 
 namespace bisector::monitor {
 
+/// A part's state on the page from its validity and what its sensor reported (RigFrame::part_status).
+PartStatus part_status(bool valid, SensorStatus reported);
 PosesFrame poses_frame(const RigFrame& f);
 /// The IBS of `a`, coloured by the body region (at `level`) of each ridge's body site, its
 /// polygons fanned into triangles. Over `byte_budget` encoded bytes, the ridges of least

@@ -15,7 +15,7 @@
 namespace bisector::monitor {
 
 /// Bumped on any change of a binary layout or of a JSON message's fields.
-inline constexpr uint16_t kSchemaVersion = 1;
+inline constexpr uint16_t kSchemaVersion = 2;
 /// Every binary frame starts with these 4 bytes, then u16 version, u16 kind (little-endian).
 inline constexpr std::array<char, 4> kMagic = {'B', 'S', 'M', 'N'};
 inline constexpr size_t kHeaderSize = 8;
@@ -26,8 +26,16 @@ inline constexpr size_t kMaxClientMessageBytes = 4096;
 
 enum class BinaryKind : uint16_t { poses = 1, ibs = 2, mesh = 3 };
 
-/// Per-bone (and the object's) state in a poses frame.
-enum class PartStatus : uint8_t { ok = 0, missing = 1 };
+/// Per-bone (and the object's) state in a poses frame. With a pose: ok, distorted (the
+/// device flagged field distortion; used as it is), held (this frame's reading was missing, out
+/// of range or rejected: the last pose, for a few frames). Without one: missing (no reading),
+/// out_of_range (outside the tracker's motion box), invalid (a pose the assembler rejected: NaN,
+/// non-unit, out of the volume).
+enum class PartStatus : uint8_t { ok = 0, missing = 1, distorted = 2, held = 3, out_of_range = 4, invalid = 5 };
+inline constexpr PartStatus kLastPartStatus = PartStatus::invalid;
+std::string_view part_status_name(PartStatus s);
+/// Whether a part in this state has a pose to draw.
+inline bool has_pose(PartStatus s) { return s == PartStatus::ok || s == PartStatus::distorted || s == PartStatus::held; }
 
 struct PartPose {
   std::array<float, 3> position{};        ///< m, world

@@ -153,11 +153,14 @@ struct RecognizerOptions {
   AlignOptions align;
 };
 
-/// A live snapshot for the console line.
+/// A live snapshot for the console line and the monitor: the best alignment of a class's
+/// templates ending at the newest frame.
 struct Candidate {
   std::string label;
-  double score = 0.0;
-  int64_t clip = 0;
+  double score = 0.0;      ///< distance / threshold (+inf: no alignment yet)
+  int64_t clip = 0;        ///< the template's clip
+  double threshold = 0.0;  ///< the class's threshold on the aligned distance
+  double distance() const { return score * threshold; }
 };
 
 /// The label of the ongoing interaction before any event is final: from `time` on, the best
@@ -181,6 +184,9 @@ class OnlineRecognizer {
   /// End of stream: everything pending becomes final.
   std::vector<InteractionEvent> finish();
   std::optional<Candidate> best_candidate() const;
+  /// Per class with a threshold, its best candidate now (score +inf while none of its templates
+  /// aligns), in label order.
+  std::vector<Candidate> class_candidates() const;
   /// Changes of the provisional label since the last call (in time order), then cleared.
   std::vector<ProvisionalLabel> take_provisional();
   /// The provisional label now (empty label: none).

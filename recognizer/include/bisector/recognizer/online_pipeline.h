@@ -51,6 +51,7 @@ struct LiveCounters {
 struct Tick {
   double stream_time = 0.0;
   std::optional<Candidate> candidate;
+  std::vector<Candidate> classes;  ///< every class's best candidate now (OnlineRecognizer::class_candidates)
   LiveCounters counters;
 };
 
