@@ -3,7 +3,6 @@
 // closed cleanly in every case (and a crash loses at most the last 0.1 s chunk). From a CAN
 // source, --candump also keeps every raw frame in a log that canplayer accepts.
 #include <bisector/drivers/open.h>
-#include <bisector/replay/replay_source.h>
 #include <bisector/replay/session.h>
 #include <bisector/replay/sources.h>
 
@@ -80,9 +79,9 @@ void run_record(const RecordArgs& a) {
   } else {
     rig = default_rig();
   }
-  replay::SessionMetadata meta;
-  const auto* replaying = dynamic_cast<const replay::ReplaySource*>(src.get());
-  if (replaying != nullptr) meta = replaying->session().metadata;  // a copy keeps its labels
+  // A copy of a recording keeps its metadata (subject, object, notes, generator parameters).
+  const drivers::StreamInfo info = src->stream_info();
+  replay::SessionMetadata meta{info.subject, info.object, info.notes, 0.0, info.extra};
   if (!a.subject.empty()) meta.subject = a.subject;
   if (!a.object.empty()) meta.object = a.object;
   if (!a.notes.empty()) meta.notes = a.notes;
@@ -123,9 +122,9 @@ void run_record(const RecordArgs& a) {
   src->stop();
   // A copy of a session keeps the labelled segments that lie in what was copied (replay keeps
   // host times; a looped replay keeps those of its first pass).
-  if (replaying != nullptr && have_first) {
-    for (const auto& an : replaying->session().annotations)
-      if (an.start >= first && an.end <= last) writer.annotate(an);
+  if (have_first) {
+    for (const auto& l : info.labels)
+      if (l.start >= first && l.end <= last) writer.annotate(replay::Annotation{0, l.start, l.end, l.label, l.object});
   }
   writer.close();
   std::printf("recorded %llu samples, %llu events, %.3f s of data to %s (%llu bytes)%s\n",

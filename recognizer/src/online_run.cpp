@@ -3,7 +3,6 @@
 
 #include <bisector/recognizer/online_setup.h>
 #include <bisector/recognizer/online_sinks.h>
-#include <bisector/replay/replay_source.h>
 #include <bisector/replay/sources.h>
 
 #include <boost/asio/io_context.hpp>
@@ -32,8 +31,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   } else {
     rig = default_rig();
   }
-  if (auto* rs = dynamic_cast<replay::ReplaySource*>(&source))
-    for (const auto& a : rs->session().annotations) result.truth.push_back({a.label, a.start, a.end});
+  for (const auto& a : source.stream_info().labels) result.truth.push_back({a.label, a.start, a.end});
 
   std::optional<OnlineRecognizer> rec;
   if (!opts.db_path.empty()) {

@@ -245,6 +245,14 @@ double ReplaySource::nominal_rate() const {
   return 1.0 / frame_period(s, impl_->i0, impl_->i1);
 }
 
+drivers::StreamInfo ReplaySource::stream_info() const {
+  const Session& s = *impl_->session;
+  drivers::StreamInfo info{s.metadata.subject, s.metadata.object, s.metadata.notes, s.metadata.extra, {}};
+  info.labels.reserve(s.annotations.size());
+  for (const Annotation& a : s.annotations) info.labels.push_back({a.label, a.start, a.end, a.object});
+  return info;
+}
+
 drivers::ReadStatus ReplaySource::read(drivers::SampleBatch& out,
                                        std::chrono::milliseconds timeout) {
   return impl_->read(out, timeout);

@@ -171,6 +171,39 @@ TEST_CASE("loop repeats the range with host time, device time and frame numbers 
   CHECK(src.read(b, 10ms) == drivers::ReadStatus::end);
 }
 
+TEST_CASE("the replay source reports its session's metadata and labels; live sources nothing") {
+  auto s = make_session(1.0);
+  s->metadata.subject = "s07";
+  s->metadata.object = "box";
+  s->metadata.notes = "two pick-ups";
+  s->metadata.extra["generator"] = "synth 3";
+  s->annotations.push_back({1, 50.1, 50.4, "pick_up", "box"});
+  s->annotations.push_back({2, 50.6, 50.9, "put_down", ""});
+  ReplaySource src(s, ReplayOptions{}, "labelled");
+  const drivers::StreamInfo info = static_cast<const drivers::Source&>(src).stream_info();
+  CHECK(info.subject == "s07");
+  CHECK(info.object == "box");
+  CHECK(info.notes == "two pick-ups");
+  CHECK(info.extra.at("generator") == "synth 3");
+  REQUIRE(info.labels.size() == 2);
+  CHECK(info.labels[0].label == "pick_up");
+  CHECK(info.labels[0].start == 50.1);
+  CHECK(info.labels[0].end == 50.4);
+  CHECK(info.labels[0].object == "box");
+  CHECK(info.labels[1].label == "put_down");
+  // A source that knows nothing beyond its samples (the Source default, as live drivers).
+  struct Bare : drivers::Source {
+    std::string describe() const override { return "bare"; }
+    bool is_live() const override { return true; }
+    drivers::ReadStatus read(drivers::SampleBatch&, std::chrono::milliseconds) override { return drivers::ReadStatus::end; }
+    void stop() override {}
+    double now() const override { return 0.0; }
+    drivers::SourceStats stats() const override { return {}; }
+  } bare;
+  CHECK(bare.stream_info().labels.empty());
+  CHECK(bare.stream_info().subject.empty());
+}
+
 TEST_CASE("stop() makes a blocked read return end promptly") {
   auto s = make_session(1.0, 1);
   ReplaySource src(s, ReplayOptions{0.001, -1, -1, false, 1});  // next sample is ~4 s away

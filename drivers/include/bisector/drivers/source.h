@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -56,6 +57,25 @@ struct SourceStats {
   uint64_t reconnects = 0;
 };
 
+/// A labelled stretch of the stream (recording time), as the source knows it.
+struct StreamLabel {
+  std::string label;
+  double start = 0.0;  ///< s, host time
+  double end = 0.0;
+  std::string object;  ///< may be empty
+};
+
+/// What a source knows about its stream beyond the samples: for a replayed session its
+/// recording's metadata and labelled segments (the ground truth of an evaluation, what a copy
+/// keeps); live, nothing.
+struct StreamInfo {
+  std::string subject;
+  std::string object;
+  std::string notes;
+  std::map<std::string, std::string> extra;
+  std::vector<StreamLabel> labels;
+};
+
 class Source {
  public:
   virtual ~Source() = default;
@@ -67,6 +87,8 @@ class Source {
   virtual std::optional<RigConfig> rig() const { return std::nullopt; }
   /// Nominal device frame rate, Hz (0 if unknown).
   virtual double nominal_rate() const { return 0.0; }
+  /// What the source knows of the stream beyond its samples (nothing, for live hardware).
+  virtual StreamInfo stream_info() const { return {}; }
   /// Appends what has arrived to `out`, waiting at most `timeout` for something.
   /// Thread-safe against stop() only.
   virtual ReadStatus read(SampleBatch& out, std::chrono::milliseconds timeout) = 0;

@@ -47,6 +47,8 @@ class ReplaySource : public drivers::Source {
   bool is_live() const override;
   std::optional<RigConfig> rig() const override;
   double nominal_rate() const override;
+  /// The session's metadata and its annotations (all of them, whatever start/end play).
+  drivers::StreamInfo stream_info() const override;
   drivers::ReadStatus read(drivers::SampleBatch& out, std::chrono::milliseconds timeout) override;
   void stop() override;
   double now() const override;
