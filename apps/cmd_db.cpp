@@ -1,12 +1,14 @@
-// `bisector db info|list-log|promote|copy`: what a database holds, the live pipeline's
-// interaction log, turning a logged interaction into a labelled clip, and moving a database
-// between SQLite and PostgreSQL. Every --db takes a file or a postgresql:// URI.
+// `bisector db info|list-log|promote|reject|copy`: what a database holds, the live pipeline's
+// interaction log, turning a logged interaction into a labelled clip or rejecting it, and
+// moving a database between SQLite and PostgreSQL. Every --db takes a file or a postgresql://
+// URI.
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
 
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 
 #include "commands.h"
 
@@ -25,9 +27,10 @@ void run_info(const std::string& path) {
   auto db = open_existing(path);
   auto info = db.info();
   if (!info.ok()) throw BisectorError(info.error());
-  std::printf("%s: %s, schema %d, %d sessions indexed, %d failed, %d logged interactions\n",
-              db.path().c_str(), db.engine().c_str(), info->schema_version, info->sessions_indexed, info->sessions_failed,
-              info->log_entries);
+  std::printf("%s: %s, schema %d, %d sessions indexed, %d failed, %d logged interactions "
+              "(%d promoted, %d rejected)\n",
+              db.path().c_str(), db.engine().c_str(), info->schema_version, info->sessions_indexed,
+              info->sessions_failed, info->log_entries, info->log_promoted, info->log_rejected);
   for (const auto& [method, by_label] : info->clips) {
     int total = 0;
     for (const auto& [l, n] : by_label) total += n;
@@ -42,22 +45,29 @@ void run_info(const std::string& path) {
   for (const auto& [l, t] : info->thresholds) std::printf("  threshold %-10s %.6g\n", l.c_str(), t);
 }
 
-void run_list_log(const std::string& path, int limit) {
+void run_list_log(const std::string& path, int limit, const std::string& state) {
+  std::optional<recognizer::LogState> only;
+  if (!state.empty() && !(only = recognizer::parse_log_state(state)))
+    throw BisectorError("--state is logged, promoted or rejected, not \"" + state + "\"");
   auto db = open_existing(path);
-  auto log = db.list_log(limit);
+  auto log = db.list_log(limit, only);
   if (!log.ok()) throw BisectorError(log.error());
-  std::printf("%6s  %-19s  %-10s  %9s  %9s  %10s  %6s  %8s  %s\n", "id", "logged", "class",
-              "start s", "end s", "score", "clip", "promoted", "source");
+  std::printf("%6s  %-19s  %-10s  %9s  %9s  %10s  %6s  %-8s  %8s  %s\n", "id", "logged", "class",
+              "start s", "end s", "score", "clip", "state", "promoted", "source");
   for (const auto& e : *log) {
     char when[32];
     const std::time_t t = static_cast<std::time_t>(e.created_at);
     std::strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S", std::localtime(&t));
-    std::printf("%6lld  %-19s  %-10s  %9.3f  %9.3f  %10.5g  %6s  %8s  %s\n",
+    const std::string why = e.reject_reason.empty() ? "" : "  (rejected: " + e.reject_reason + ")";
+    std::printf("%6lld  %-19s  %-10s  %9.3f  %9.3f  %10.5g  %6s  %-8s  %8s  %s%s\n",
                 static_cast<long long>(e.id), when, e.label.c_str(), e.start, e.end, e.score,
                 e.best_clip ? std::to_string(*e.best_clip).c_str() : "-",
-                e.promoted_clip ? std::to_string(*e.promoted_clip).c_str() : "-", e.source.c_str());
+                recognizer::to_string(recognizer::log_state(e)),
+                e.promoted_clip ? std::to_string(*e.promoted_clip).c_str() : "-", e.source.c_str(),
+                why.c_str());
   }
-  if (log->empty()) std::printf("(the interaction log is empty)\n");
+  if (log->empty() && only) std::printf("(no %s entries in the interaction log)\n", state.c_str());
+  if (log->empty() && !only) std::printf("(the interaction log is empty)\n");
 }
 
 void run_promote(const std::string& path, int64_t id, const std::string& label) {
@@ -66,6 +76,13 @@ void run_promote(const std::string& path, int64_t id, const std::string& label) 
   if (!clip.ok()) throw BisectorError(clip.error());
   std::printf("logged interaction %lld is now clip %lld (%s)\n", static_cast<long long>(id),
               static_cast<long long>(*clip), label.c_str());
+}
+
+void run_reject(const std::string& path, int64_t id, const std::string& reason) {
+  auto db = open_existing(path);
+  if (auto s = db.reject_logged(id, reason); !s.ok()) throw BisectorError(s.error());
+  std::printf("logged interaction %lld rejected%s%s\n", static_cast<long long>(id),
+              reason.empty() ? "" : ": ", reason.c_str());
 }
 
 void run_copy(const std::string& from, const std::string& to) {
@@ -98,7 +115,12 @@ void register_db(CLI::App& app) {
       cmd->add_subcommand("list-log", "The interactions the live pipeline logged, newest first");
   list->add_option("--db", *path, "The database: a file, or a postgresql:// URI")->capture_default_str();
   list->add_option("--limit", *limit, "Show at most this many (0 = all)")->capture_default_str();
-  list->callback([path, limit] { run_list_log(*path, *limit); });
+  auto state = std::make_shared<std::string>();
+  list->add_option("--state", *state,
+                   "Only the entries in this state: logged (neither promoted nor rejected yet), "
+                   "promoted or rejected")
+      ->check(CLI::IsMember({"logged", "promoted", "rejected"}));
+  list->callback([path, limit, state] { run_list_log(*path, *limit, *state); });
 
   auto id = std::make_shared<int64_t>(0);
   auto label = std::make_shared<std::string>();
@@ -113,6 +135,18 @@ void register_db(CLI::App& app) {
       ->required();
   promote->add_option("--db", *path, "The database: a file, or a postgresql:// URI")->capture_default_str();
   promote->callback([path, id, label] { run_promote(*path, *id, *label); });
+
+  auto reason = std::make_shared<std::string>();
+  auto* reject = cmd->add_subcommand(
+      "reject",
+      "Mark a logged interaction as not what it was recognised as (a false detection). The\n"
+      "entry stays in the log, with the time and the reason; it can no longer be promoted.\n"
+      "An unknown id, or an entry already promoted or rejected, is an error.\n"
+      "  bisector db reject 42 --reason \"no contact, the hand passed by\"");
+  reject->add_option("ID", *id, "The log entry id (see list-log)")->required();
+  reject->add_option("--reason", *reason, "Why (shown by list-log)");
+  reject->add_option("--db", *path, "The database: a file, or a postgresql:// URI")->capture_default_str();
+  reject->callback([path, id, reason] { run_reject(*path, *id, *reason); });
 
   auto from = std::make_shared<std::string>(), to = std::make_shared<std::string>();
   auto* copy = cmd->add_subcommand(

@@ -177,6 +177,8 @@ toml::table to_table(const std::string& path, const recognizer::DatabaseInfo& in
                      {"sessions_indexed", int64_t(in.sessions_indexed)},
                      {"sessions_failed", int64_t(in.sessions_failed)},
                      {"log_entries", int64_t(in.log_entries)},
+                     {"log_promoted", int64_t(in.log_promoted)},
+                     {"log_rejected", int64_t(in.log_rejected)},
                      {"clip_count", int64_t(in.clip_count)},
                      {"clips", std::move(clips)},
                      {"methods", std::move(methods)},
@@ -189,7 +191,9 @@ void print_text(const std::string& path, const recognizer::DatabaseInfo& in) {
   std::printf("database   %s (SQLite, schema %d)\n", path.c_str(), in.schema_version);
   std::printf("sessions   %d indexed, %d failed\n", in.sessions_indexed, in.sessions_failed);
   std::printf("clips      %d\n", in.clip_count);
-  std::printf("log        %d logged interactions\n", in.log_entries);
+  std::printf("log        %d logged interactions: %d awaiting review, %d promoted, %d rejected\n",
+              in.log_entries, in.log_entries - in.log_promoted - in.log_rejected, in.log_promoted,
+              in.log_rejected);
   // Classes as columns, objects as rows (the paper's Table 1 the other way round).
   std::vector<std::string> labels;
   std::set<std::string> objects;

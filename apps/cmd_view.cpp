@@ -62,7 +62,8 @@ void register_view(CLI::App& app) {
       "    database, the events recognised in it), the IBS of any frame; label a range (the\n"
       "    append-only path of `bisector annotate`).\n"
       "  bisector view --db DB: review the interaction log; play each logged interaction from\n"
-      "    its recording, promote it with a class (as `bisector db promote`).\n"
+      "    its recording, promote it with a class (as `bisector db promote`) or reject it\n"
+      "    with a reason (as `bisector db reject`).\n"
       "Runs until Ctrl-C.");
   cmd->add_option("SESSION", a->session, "The session file (viewer mode)");
   cmd->add_option("--db", a->db, "The database: review its log, or (with SESSION) recognise the session against it");

@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <regex>
 
 namespace bisector::monitor {
 namespace {
@@ -267,6 +268,55 @@ Result<ClientMessage> parse_client_message(std::string_view text) {
     return ClientMessage{Ping{v}};
   }
   return bad("unknown message type \"" + type.substr(0, 40) + "\"");
+}
+
+bool valid_label(std::string_view s) {
+  static const std::regex re("[A-Za-z][A-Za-z0-9_:.-]{0,63}");
+  return std::regex_match(s.begin(), s.end(), re);
+}
+
+namespace {
+
+// A review command's body: a JSON object with exactly `fields` (the first "id", an integer id).
+Result<nlohmann::json> command_body(std::string_view body, const char* what,
+                                    std::initializer_list<const char*> fields) {
+  auto bad = [&](const std::string& msg) { return Error{msg, what, {}, {}}; };
+  const nlohmann::json j = nlohmann::json::parse(body, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return bad("the body is not a JSON object");
+  std::string names;
+  for (const char* f : fields) names += std::string(names.empty() ? "" : ", ") + "\"" + f + "\"";
+  if (j.size() != fields.size()) return bad("the body must have exactly the fields " + names);
+  for (const char* f : fields)
+    if (!j.contains(f)) return bad("the body lacks \"" + std::string(f) + "\" (exactly " + names + ")");
+  const auto& id = j["id"];
+  if (!id.is_number_integer() || id.get<int64_t>() < 1 || id.get<int64_t>() > (int64_t{1} << 62))
+    return bad("id must be an integer 1..2^62 (a log entry's id)");
+  return j;
+}
+
+}  // namespace
+
+Result<PromoteRequest> parse_promote_request(std::string_view body) {
+  auto j = command_body(body, "/api/promote", {"id", "label"});
+  if (!j.ok()) return j.error();
+  const auto& label = (*j)["label"];
+  if (!label.is_string() || !valid_label(label.get<std::string>()))
+    return Error{"label is a letter then up to 63 of A-Z a-z 0-9 _ : . -", "/api/promote", {}, {}};
+  return PromoteRequest{(*j)["id"].get<int64_t>(), label.get<std::string>()};
+}
+
+Result<RejectRequest> parse_reject_request(std::string_view body) {
+  auto j = command_body(body, "/api/reject", {"id", "reason"});
+  if (!j.ok()) return j.error();
+  auto bad = [](const std::string& msg) { return Error{msg, "/api/reject", {}, {}}; };
+  const auto& reason = (*j)["reason"];
+  if (!reason.is_string()) return bad("reason must be a string (empty: none given)");
+  std::string r = reason.get<std::string>();
+  if (r.size() > kMaxReasonBytes)
+    return bad("reason of " + std::to_string(r.size()) + " bytes exceeds the limit of " + std::to_string(kMaxReasonBytes));
+  for (unsigned char c : r)
+    if (c < 0x20 || c == 0x7f) return bad("reason must not contain control characters");
+  return RejectRequest{(*j)["id"].get<int64_t>(), std::move(r)};
 }
 
 }  // namespace bisector::monitor

@@ -2,6 +2,7 @@
 #include <bisector/monitor/viewer.h>
 
 #include <bisector/monitor/frames.h>
+#include <bisector/monitor/protocol.h>
 #include <bisector/pipeline/feature.h>
 #include <bisector/pipeline/frame_assembly.h>
 #include <bisector/recognizer/database.h>
@@ -18,7 +19,6 @@
 #include <map>
 #include <mutex>
 #include <optional>
-#include <regex>
 #include <thread>
 
 namespace bisector::monitor {
@@ -61,11 +61,6 @@ std::variant<json, std::string> parse_body(const std::string& body, const std::v
   for (const auto& f : fields)
     if (!j.contains(f)) return "the body lacks \"" + f + "\"";
   return j;
-}
-
-bool valid_label(const std::string& s) {
-  static const std::regex re("[A-Za-z][A-Za-z0-9_:.-]{0,63}");
-  return std::regex_match(s, re);
 }
 
 /// A session's frames for playback: assembled as the pipeline does, at most `rate` per second.
@@ -285,6 +280,28 @@ struct Viewer::Impl {
     return std::nullopt;
   }
 
+  // The review's two writes: each exactly what its `bisector db` command does.
+  ApiResponse review_command(recognizer::Database& db, const ApiRequest& r, const std::string& path) {
+    if (path == "/api/promote") {
+      auto q = parse_promote_request(r.body);
+      if (!q) return error_reply(400, q.error().to_string());
+      // The path of `bisector db promote ID --class C`.
+      auto clip = db.promote(q->id, q->label);
+      if (!clip) return error_reply(409, clip.error().to_string());
+      spdlog::info("view: logged interaction {} promoted to clip {} ({})", q->id, *clip, q->label);
+      return reply({{"id", q->id}, {"clip", *clip}, {"label", q->label}});
+    }
+    if (path == "/api/reject") {
+      auto q = parse_reject_request(r.body);
+      if (!q) return error_reply(400, q.error().to_string());
+      // The path of `bisector db reject ID --reason R`.
+      if (auto st = db.reject_logged(q->id, q->reason); !st) return error_reply(409, st.error().to_string());
+      spdlog::info("view: logged interaction {} rejected{}{}", q->id, q->reason.empty() ? "" : ": ", q->reason);
+      return reply({{"id", q->id}, {"state", "rejected"}, {"reason", q->reason}});
+    }
+    return error_reply(404, "no such request in review mode");
+  }
+
   ApiResponse review_api(const ApiRequest& r, const std::string& path) {
     std::lock_guard lock(mu);
     auto db = open_db();
@@ -305,6 +322,8 @@ struct Viewer::Impl {
                         {"score", e.score},
                         {"best_clip", e.best_clip ? json(*e.best_clip) : json(nullptr)},
                         {"promoted_clip", e.promoted_clip ? json(*e.promoted_clip) : json(nullptr)},
+                        {"state", recognizer::to_string(recognizer::log_state(e))},
+                        {"reject_reason", e.reject_reason},
                         {"source", e.source},
                         {"playable", !recp.empty() && std::filesystem::exists(recp)}});
       }
@@ -343,20 +362,7 @@ struct Viewer::Impl {
       if (!mesh) return error_reply(404, mesh.error().to_string());
       return {200, encode(mesh_frame(*mesh)), "application/octet-stream"};
     }
-    if (r.method == "POST" && path == "/api/promote") {
-      auto b = parse_body(r.body, {"id", "label"});
-      if (auto* why = std::get_if<std::string>(&b)) return error_reply(400, *why);
-      const json& j = std::get<json>(b);
-      if (!j["id"].is_number_integer() || !j["label"].is_string()) return error_reply(400, "id is an integer, label a string");
-      const std::string label = j["label"].get<std::string>();
-      if (!valid_label(label)) return error_reply(400, "a label is a letter then up to 63 of A-Z a-z 0-9 _ : . -");
-      const int64_t id = j["id"].get<int64_t>();
-      // The path of `bisector db promote ID --label L`.
-      auto clip = db.promote(id, label);
-      if (!clip) return error_reply(409, clip.error().to_string());
-      spdlog::info("view: logged interaction {} promoted to clip {} ({})", id, *clip, label);
-      return reply({{"id", id}, {"clip", *clip}, {"label", label}});
-    }
+    if (r.method == "POST") return review_command(db, r, path);
     return error_reply(404, "no such request in review mode");
   }
 };

@@ -95,6 +95,8 @@ py::dict logged_dict(const recognizer::LoggedInteraction& e) {
   d["created_at"] = e.created_at;
   d["promoted_clip"] =
       e.promoted_clip ? py::object(py::int_(*e.promoted_clip)) : py::object(py::none());
+  d["state"] = recognizer::to_string(recognizer::log_state(e));
+  d["reject_reason"] = e.reject_reason;
   return d;
 }
 
@@ -178,6 +180,8 @@ void init_recognition(py::module_& m) {
             r["sessions_indexed"] = in.sessions_indexed;
             r["sessions_failed"] = in.sessions_failed;
             r["log_entries"] = in.log_entries;
+            r["log_promoted"] = in.log_promoted;
+            r["log_rejected"] = in.log_rejected;
             r["thresholds"] = in.thresholds;
             r["meta"] = in.meta;
             return r;
@@ -219,6 +223,13 @@ void init_recognition(py::module_& m) {
           },
           py::arg("log_id"), py::arg("label"),
           "Makes logged interaction `log_id` a clip of class `label`")
+      .def(
+          "reject",
+          [](Db& d, int64_t id, const std::string& reason) {
+            if (auto st = d.get().reject_logged(id, reason); !st.ok()) throw BisectorError(st.error());
+          },
+          py::arg("log_id"), py::arg("reason") = std::string(),
+          "Marks logged interaction `log_id` rejected, as `bisector db reject`")
       .def(
           "query",
           [](const Db& d, const std::string& session, const std::string& frame, int segment, int k,

@@ -4,7 +4,7 @@
 // RETURNING ids), only the table definitions differ in their type names.
 //
 // Schema (version in meta.schema_version; SQLite mirrors it in PRAGMA user_version):
-//   meta(key, value)                 schema version, per-class thresholds ("threshold.<class>")
+//   meta(key, value)                 schema_version, and the keys of meta_key:: (database.h)
 //   sessions(hash, path, status, error, clips, indexed_at)
 //   clips(id, label, object, session_path, session_hash, segment, frame_begin, frame_end,
 //         start_time, end_time, created_at)
@@ -12,7 +12,11 @@
 //         keyframe_indices i32[], keyframe_times f64[], keyframe_features pack_blobs)
 //   interaction_log(id, label, start_time, end_time, score, best_clip_id, source, frame_begin,
 //         frame_end, method, keyframe_features, created_at, promoted_clip_id,
-//         event_key UNIQUE)      (event_key: schema 2)
+//         event_key UNIQUE,      (schema 2)
+//         rejected_at, reject_reason)  (schema 3)
+//
+// This file: opening and migrating, sessions and clips, meta and thresholds. The log is
+// database_log.cpp, info() database_info.cpp.
 //
 // Writes run in transactions that are retried (a bounded number of times, with a growing
 // random pause) when the engine reports a conflict a retry cures: PostgreSQL's serialization
@@ -53,7 +57,7 @@ bool Database::is_server() const { return impl_->conn->dialect() == Dialect::pos
 std::string Database::engine() const { return is_server() ? "PostgreSQL" : "SQLite"; }
 
 std::string meta_key::thresholds_made_from(const std::string& object) {
-  return object.empty() ? "thresholds.clip_count" : "thresholds." + object + ".clip_count";
+  return std::string(kThresholdsMadeFromPrefix) + (object.empty() ? "" : object + ".") + "clip_count";
 }
 
 bool Database::is_server_target(const std::string& target) { return sql::is_postgres_uri(target); }
@@ -235,150 +239,6 @@ Result<std::map<std::string, double>> Database::class_thresholds(const std::stri
   if (!r.ok()) return impl_->err("cannot read thresholds", r.error());
   std::map<std::string, double> out;
   for (const Row& s : *r) out[s.text(0).substr(prefix.size())] = std::strtod(s.text(1).c_str(), nullptr);
-  return out;
-}
-
-Result<int64_t> Database::log_interaction(const LoggedInteraction& e) {
-  std::vector<std::vector<uint8_t>> blobs;
-  for (const auto& f : e.keyframes) blobs.push_back(encode_frame_feature(f));
-  const std::string key = e.key.empty() ? new_interaction_key() : e.key;
-  const Blob packed = pack_blobs(blobs);
-  return impl_->write([&]() -> Result<int64_t> {
-    // Logging the same key again (a retry whose first commit did land) returns the first id.
-    auto w = impl_->q(
-        "INSERT INTO interaction_log(label, start_time, end_time, score, best_clip_id, source, "
-        "frame_begin, frame_end, method, keyframe_features, created_at, promoted_clip_id, "
-        "event_key) VALUES(?,?,?,?,?,?,?,?,?,?,?,NULL,?) ON CONFLICT(event_key) DO NOTHING "
-        "RETURNING id",
-        {e.label, e.start, e.end, e.score, opt(e.best_clip), e.source, e.frame_begin, e.frame_end,
-         e.method, packed, unix_now(), key});
-    if (!w.ok()) return impl_->err("cannot log an interaction", w.error());
-    if (!w->empty()) return (*w)[0].i64(0);
-    auto r = impl_->q("SELECT id FROM interaction_log WHERE event_key=?", {key});
-    if (!r.ok() || r->empty())
-      return impl_->err("cannot log an interaction", r.ok() ? Error{"key vanished", {}, {}, {}} : r.error());
-    return (*r)[0].i64(0);
-  });
-}
-
-Result<std::vector<LoggedInteraction>> Database::list_log(int limit) {
-  const std::string sql = std::string(kLogColumns) + "ORDER BY id DESC" +
-                          (limit > 0 ? " LIMIT " + std::to_string(limit) : "");
-  auto r = impl_->q(sql);
-  if (!r.ok()) return impl_->err("cannot read the interaction log", r.error());
-  std::vector<LoggedInteraction> out;
-  for (const Row& row : *r) {
-    auto e = impl_->read_log(row);
-    if (!e.ok()) return e.error();
-    out.push_back(std::move(e.value()));
-  }
-  return out;
-}
-
-Result<int64_t> Database::promote(int64_t log_id, const std::string& label) {
-  if (label.empty()) return impl_->err("promote needs a class label");
-  return impl_->write([&]() -> Result<int64_t> {
-    auto r = impl_->q(std::string(kLogColumns) + "WHERE id=?", {log_id});
-    if (!r.ok()) return impl_->err("cannot read the interaction log", r.error());
-    if (r->empty()) return impl_->err("no logged interaction with id " + std::to_string(log_id));
-    auto e = impl_->read_log((*r)[0]);
-    if (!e.ok()) return e.error();
-    if (e->promoted_clip)
-      return impl_->err("logged interaction " + std::to_string(log_id) +
-                        " was already promoted to clip " + std::to_string(*e->promoted_clip));
-    const auto method = make_method(e->method, PipelineConfig{});
-    ClipRecord c;
-    c.label = label, c.session_path = e->source, c.segment = -1;
-    c.frame_begin = e->frame_begin, c.frame_end = e->frame_end, c.start = e->start, c.end = e->end;
-    ClipKeyframes k;
-    k.method = e->method, k.method_version = method->version(), k.method_params = method->params();
-    for (size_t i = 0; i < e->keyframes.size(); ++i) {
-      k.indices.push_back(static_cast<int>(i));
-      k.times.push_back(e->keyframes[i].time);
-      k.blobs.push_back(encode_frame_feature(e->keyframes[i]));
-    }
-    k.frames = static_cast<int>(e->keyframes.size());
-    c.keyframes.push_back(std::move(k));
-    auto id = impl_->insert_clip(c, unix_now());
-    if (!id.ok()) return id;
-    auto u = impl_->q("UPDATE interaction_log SET promoted_clip_id=? WHERE id=?", {*id, log_id});
-    if (!u.ok()) return impl_->err("cannot mark the log entry promoted", u.error());
-    return id;
-  });
-}
-
-Result<DatabaseInfo> Database::info() {
-  DatabaseInfo out;
-  out.schema_version = impl_->version;
-  auto rows = [&](const char* sql, const char* what) -> Result<Rows> {
-    auto r = impl_->q(sql);
-    if (!r.ok()) return impl_->err(what, r.error());
-    return r;
-  };
-  auto c = rows("SELECT k.method, c.label, COUNT(*) FROM clips c JOIN clip_keyframes k ON "
-                "k.clip_id=c.id GROUP BY k.method, c.label ORDER BY k.method, c.label",
-                "cannot count clips");
-  if (!c.ok()) return c.error();
-  for (const Row& s : *c) out.clips[s.text(0)][s.text(1)] = s.i32(2);
-  auto se = rows("SELECT status, COUNT(*) FROM sessions GROUP BY status", "cannot count sessions");
-  if (!se.ok()) return se.error();
-  for (const Row& s : *se)
-    (s.text(0) == "indexed" ? out.sessions_indexed : out.sessions_failed) += s.i32(1);
-  auto lg = rows("SELECT COUNT(*) FROM interaction_log", "cannot count the log");
-  if (!lg.ok()) return lg.error();
-  if (!lg->empty()) out.log_entries = (*lg)[0].i32(0);
-  auto bo = rows("SELECT label, object, COUNT(*) FROM clips GROUP BY label, object",
-                 "cannot count clips per object");
-  if (!bo.ok()) return bo.error();
-  for (const Row& s : *bo) {
-    out.clips_by_object[s.text(0)][s.text(1)] = s.i32(2);
-    out.clip_count += s.i32(2);
-  }
-  // Key-frame counts from the stored times (8 bytes each), without decoding any feature.
-  auto km = rows("SELECT k.method, k.method_version, k.method_params, COUNT(*), "
-                 "SUM(length(k.keyframe_times) / 8), MIN(length(k.keyframe_times) / 8), "
-                 "MAX(length(k.keyframe_times) / 8), SUM(k.frames), SUM(c.end_time - c.start_time) "
-                 "FROM clip_keyframes k JOIN clips c ON c.id = k.clip_id "
-                 "GROUP BY k.method, k.method_version, k.method_params "
-                 "ORDER BY k.method, k.method_version, k.method_params",
-                 "cannot summarise key-frames");
-  if (!km.ok()) return km.error();
-  for (const Row& s : *km) {
-    MethodSummary& m = out.methods[s.text(0)];
-    const int kmin = s.i32(5), kmax = s.i32(6);
-    m.min_keyframes = m.clips == 0 ? kmin : std::min(m.min_keyframes, kmin);
-    m.max_keyframes = std::max(m.max_keyframes, kmax);
-    m.clips += s.i32(3);
-    m.keyframes += s.i64(4);
-    m.frames += s.i64(7);
-    m.seconds += s.f64(8);
-    m.versions.push_back(s.i32(1));
-    m.params.push_back(s.text(2));
-  }
-  auto meta = all_meta();
-  if (!meta.ok()) return meta.error();
-  std::optional<double> index_rate;
-  for (const auto& [key, value] : *meta) {
-    const double v = std::strtod(value.c_str(), nullptr);
-    if (key.rfind(meta_key::kThresholdPrefix, 0) == 0) {
-      out.thresholds[key.substr(10)] = v;
-    } else if (key.rfind(meta_key::kObjectThresholdPrefix, 0) == 0 &&
-               key.find('.', 10) != std::string::npos) {
-      // "threshold@<object>.<class>": the class is after the last dot (objects have none).
-      const size_t dot = key.rfind('.');
-      out.object_thresholds[key.substr(10, dot - 10)][key.substr(dot + 1)] = v;
-    } else if (key == meta_key::kIndexRate) {
-      // One rate for the whole database (the indexer refuses to mix them): every method's.
-      index_rate = v;
-    } else {
-      out.meta[key] = value;
-    }
-  }
-  if (index_rate)
-    for (auto& [name, m] : out.methods) m.feature_rate = *index_rate;
-  // A rate recorded for a method whose clips are all gone says nothing about the database.
-  for (auto it = out.methods.begin(); it != out.methods.end();)
-    it = it->second.clips == 0 ? out.methods.erase(it) : std::next(it);
   return out;
 }
 

@@ -22,7 +22,7 @@ Result<CopyReport> Database::copy_from(Database& src) {
   CopyReport rep;
   auto st = impl_->write([&]() -> Result<int> {
     // Sessions keep their indexed_at; clips and log entries keep their ids (the log refers to
-    // clips by id) and their created_at.
+    // clips by id) and their created_at, log entries their rejection.
     auto srows = src.impl_->q("SELECT hash, path, status, error, clips, indexed_at FROM sessions");
     if (!srows.ok()) return src.impl_->err("cannot read sessions", srows.error());
     for (const Row& s : *srows) {
@@ -43,11 +43,14 @@ Result<CopyReport> Database::copy_from(Database& src) {
       auto w = impl_->q(
           "INSERT INTO interaction_log(id, label, start_time, end_time, score, best_clip_id, "
           "source, frame_begin, frame_end, method, keyframe_features, created_at, "
-          "promoted_clip_id, event_key) VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+          "promoted_clip_id, event_key, rejected_at, reject_reason) "
+          "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
           {s.i64(0), s.text(1), s.f64(2), s.f64(3), s.f64(4),
            s.null(5) ? sql::Value{} : sql::Value{s.i64(5)}, s.text(6), s.i64(7), s.i64(8),
            s.text(9), s.blob(10), s.f64(11), s.null(12) ? sql::Value{} : sql::Value{s.i64(12)},
-           s.null(13) ? sql::Value{new_interaction_key()} : sql::Value{s.text(13)}});
+           s.null(13) ? sql::Value{new_interaction_key()} : sql::Value{s.text(13)},
+           s.null(14) ? sql::Value{} : sql::Value{s.f64(14)},
+           s.null(15) ? sql::Value{} : sql::Value{s.text(15)}});
       if (!w.ok()) return impl_->err("cannot copy log entry " + s.text(0), w.error());
     }
     for (const auto& [k, v] : *meta) {

@@ -83,6 +83,8 @@ void compare_log(Diff& d, const LoggedInteraction& a, const LoggedInteraction& b
   d.field(what, "method", a.method, b.method);
   d.field(what, "key-frames", a.keyframes.size(), b.keyframes.size());
   d.field(what, "promoted_clip", a.promoted_clip.value_or(-1), b.promoted_clip.value_or(-1));
+  d.field(what, "state", std::string(to_string(log_state(a))), std::string(to_string(log_state(b))));
+  d.field(what, "reject_reason", a.reject_reason, b.reject_reason);
 }
 
 template <typename K, typename V, typename F>

@@ -1,5 +1,7 @@
 // Internal to recognizer/src: the interaction database's schema, its SQL helpers and
-// Database::Impl, shared by database.cpp (the logic) and database_copy.cpp (copy_from).
+// Database::Impl, shared by the database's .cpp files: database.cpp (opening, migrating, the
+// index, meta), database_log.cpp (the interaction log), database_info.cpp (info),
+// database_copy.cpp (copy_from), database_diff.cpp (comparing two).
 #pragma once
 
 #include <bisector/recognizer/database.h>
@@ -83,6 +85,16 @@ CREATE UNIQUE INDEX interaction_log_by_key ON interaction_log(event_key);
 ALTER TABLE interaction_log ADD COLUMN event_key TEXT;
 CREATE UNIQUE INDEX interaction_log_by_key ON interaction_log(event_key);
 )sql"},
+    // 3: a reviewer's rejection of a logged interaction: when and why. The entry stays (the
+    // log is append-only in spirit); rejected_at NULL means not rejected.
+    {R"sql(
+ALTER TABLE interaction_log ADD COLUMN rejected_at REAL;
+ALTER TABLE interaction_log ADD COLUMN reject_reason TEXT;
+)sql",
+     R"sql(
+ALTER TABLE interaction_log ADD COLUMN rejected_at DOUBLE PRECISION;
+ALTER TABLE interaction_log ADD COLUMN reject_reason TEXT;
+)sql"},
 };
 inline constexpr int kMigrationCount = sizeof(kMigrations) / sizeof(kMigrations[0]);
 static_assert(kMigrationCount == kSchemaVersion);
@@ -118,8 +130,8 @@ inline const char* const kClipColumns =
 
 inline const char* const kLogColumns =
     "SELECT id, label, start_time, end_time, score, best_clip_id, source, frame_begin, "
-    "frame_end, method, keyframe_features, created_at, promoted_clip_id, event_key "
-    "FROM interaction_log ";
+    "frame_end, method, keyframe_features, created_at, promoted_clip_id, event_key, "
+    "rejected_at, reject_reason FROM interaction_log ";
 
 inline std::string threshold_prefix(const std::string& object) {
   return object.empty() ? std::string(meta_key::kThresholdPrefix)
@@ -248,6 +260,10 @@ struct Database::Impl {
     return out;
   }
 
+  // Inside a write transaction: the log entry, if it is neither promoted nor rejected yet
+  // (database_log.cpp).
+  Result<LoggedInteraction> undecided_log(int64_t log_id, const char* verb);
+
   Result<LoggedInteraction> read_log(const Row& s) const {
     LoggedInteraction e;
     e.id = s.i64(0), e.label = s.text(1), e.start = s.f64(2), e.end = s.f64(3), e.score = s.f64(4);
@@ -264,6 +280,8 @@ struct Database::Impl {
     e.created_at = s.f64(11);
     if (!s.null(12)) e.promoted_clip = s.i64(12);
     e.key = s.text(13);
+    if (!s.null(14)) e.rejected_at = s.f64(14);
+    e.reject_reason = s.text(15);
     return e;
   }
 };

@@ -29,8 +29,9 @@ Error at(const std::string& where, std::string message) {
 
 // Made from one part's clips, so stale in the merge (load_recognizer recomputes them).
 bool is_threshold_key(const std::string& k) {
-  return k.rfind("threshold.", 0) == 0 || k.rfind("threshold@", 0) == 0 ||
-         k.rfind("thresholds.", 0) == 0;
+  return k.rfind(meta_key::kThresholdPrefix, 0) == 0 ||
+         k.rfind(meta_key::kObjectThresholdPrefix, 0) == 0 ||
+         k.rfind(meta_key::kThresholdsMadeFromPrefix, 0) == 0;
 }
 
 std::string describe(const MethodSet& m) {

@@ -161,3 +161,52 @@ TEST_CASE("page messages: size, syntax, schema and ranges are checked") {
   CHECK_THAT(reason(R"({"type":"ping","id":1,"extra":true})"), Catch::Contains("exactly the fields"));
   CHECK_THAT(reason(R"({"type":"hello","schema":0})"), Catch::Contains("not in 1..1000"));
 }
+
+TEST_CASE("review commands: the bodies of /api/promote and /api/reject") {
+  auto p = parse_promote_request(R"({"id":12,"label":"pick_up"})");
+  REQUIRE(p.ok());
+  CHECK(p->id == 12);
+  CHECK(p->label == "pick_up");
+  auto r = parse_reject_request(R"({"reason":"no contact, the hand passed by","id":3})");
+  REQUIRE(r.ok());
+  CHECK(r->id == 3);
+  CHECK(r->reason == "no contact, the hand passed by");
+  auto empty = parse_reject_request(R"({"id":3,"reason":""})");
+  REQUIRE(empty.ok());
+  CHECK(empty->reason.empty());
+  auto utf8 = parse_reject_request(R"({"id":3,"reason":"Fehlalarm – Schatten"})");
+  REQUIRE(utf8.ok());
+
+  auto why = [](const auto& res) {
+    REQUIRE_FALSE(res.ok());
+    return res.error().message;
+  };
+  auto reject = [&](const std::string& body) { return why(parse_reject_request(body)); };
+  CHECK_THAT(reject("not json"), Catch::Contains("not a JSON object"));
+  CHECK_THAT(reject("[3]"), Catch::Contains("not a JSON object"));
+  CHECK_THAT(reject(R"({"id":3})"), Catch::Contains("exactly the fields \"id\", \"reason\""));
+  CHECK_THAT(reject(R"({"id":3,"reason":"x","label":"y"})"), Catch::Contains("exactly the fields"));
+  CHECK_THAT(reject(R"({"id":3,"why":"x"})"), Catch::Contains("lacks \"reason\""));
+  CHECK_THAT(reject(R"({"id":"3","reason":"x"})"), Catch::Contains("id must be an integer"));
+  CHECK_THAT(reject(R"({"id":3.5,"reason":"x"})"), Catch::Contains("id must be an integer"));
+  CHECK_THAT(reject(R"({"id":0,"reason":"x"})"), Catch::Contains("1..2^62"));
+  CHECK_THAT(reject(R"({"id":-4,"reason":"x"})"), Catch::Contains("1..2^62"));
+  CHECK_THAT(reject(R"({"id":18446744073709551615,"reason":"x"})"), Catch::Contains("1..2^62"));
+  CHECK_THAT(reject(R"({"id":3,"reason":7})"), Catch::Contains("reason must be a string"));
+  CHECK_THAT(reject(R"({"id":3,"reason":null})"), Catch::Contains("reason must be a string"));
+  CHECK_THAT(reject(R"({"id":3,"reason":"a\u001b[31mred"})"), Catch::Contains("control characters"));
+  CHECK_THAT(reject(R"({"id":3,"reason":"two\nlines"})"), Catch::Contains("control characters"));
+  CHECK_THAT(reject("{\"id\":3,\"reason\":\"" + std::string(kMaxReasonBytes + 1, 'x') + "\"}"),
+             Catch::Contains("exceeds the limit of 500"));
+  CHECK(parse_reject_request("{\"id\":3,\"reason\":\"" + std::string(kMaxReasonBytes, 'x') + "\"}").ok());
+  CHECK_THAT(reject("{\"id\":3,\"reason\":\"\xff\xfe\"}"), Catch::Contains("not a JSON object"));  // not UTF-8
+
+  auto promote = [&](const std::string& body) { return why(parse_promote_request(body)); };
+  CHECK_THAT(promote(R"({"id":3})"), Catch::Contains("exactly the fields \"id\", \"label\""));
+  CHECK_THAT(promote(R"({"id":3,"label":"../etc"})"), Catch::Contains("label is a letter"));
+  CHECK_THAT(promote(R"({"id":3,"label":""})"), Catch::Contains("label is a letter"));
+  CHECK_THAT(promote(R"({"id":3,"label":5})"), Catch::Contains("label is a letter"));
+  CHECK_THAT(promote(R"({"id":true,"label":"hold"})"), Catch::Contains("id must be an integer"));
+  CHECK(valid_label("step_over"));
+  CHECK_FALSE(valid_label(std::string(65, 'a')));
+}

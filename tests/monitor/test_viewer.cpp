@@ -1,16 +1,22 @@
 // The viewer's and review's API on a real server: validation of every request the page can
-// make, labelling through the session file's append-only path, the IBS of a frame.
+// make, labelling through the session file's append-only path, the IBS of a frame, and the
+// review's promote and reject writing the database as `bisector db promote` / `reject` do.
 #include <bisector/monitor/client.h>
 #include <bisector/monitor/protocol.h>
 #include <bisector/monitor/viewer.h>
+#include <bisector/recognizer/database.h>
 #include <bisector/replay/session.h>
 #include <bisector/replay/synth.h>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+
+#include "../recognizer/db_test_support.h"
 
 using namespace bisector;
 using namespace bisector::monitor;
@@ -37,6 +43,21 @@ std::string web_dir() {
 
 const std::map<std::string, std::string> kJson = {{"Content-Type", "application/json"}};
 
+// A Viewer behind a real server on a free loopback port (the server goes first at the end).
+struct Served {
+  Viewer viewer;
+  std::unique_ptr<Server> server;
+  uint16_t port = 0;
+  explicit Served(const ViewerOptions& vo) : viewer(vo) {
+    ServerOptions so;
+    so.web_dir = web_dir();
+    viewer.attach(so);
+    server = std::make_unique<Server>(so);
+    viewer.started(*server);
+    port = server->port();
+  }
+};
+
 }  // namespace
 
 TEST_CASE("viewer: the session, its frames, the IBS of a frame, labelling a range") {
@@ -44,13 +65,9 @@ TEST_CASE("viewer: the session, its frames, the IBS of a frame, labelling a rang
   ViewerOptions vo;
   vo.session = path;
   vo.cfg = default_pipeline_config();
-  Viewer viewer(vo);
-  ServerOptions so;
-  so.web_dir = web_dir();
-  viewer.attach(so);
-  Server server(so);
-  viewer.started(server);
-  const uint16_t port = server.port();
+  Served served(vo);
+  Viewer& viewer = served.viewer;
+  const uint16_t port = served.port;
 
   auto info = http_get("127.0.0.1", port, "/api/session");
   REQUIRE(info.status == 200);
@@ -112,4 +129,95 @@ TEST_CASE("review needs a database that exists") {
   ViewerOptions vo;
   vo.db = (fs::path(BISECTOR_TEST_TMP) / "no-such.db").string();
   CHECK_THROWS_WITH(Viewer(vo), Catch::Contains("no such database"));
+}
+
+TEST_CASE("review: rejecting and promoting logged interactions, as bisector db does") {
+  using recognizer::LogState;
+  for (const std::string& target : test::fresh_targets("monitor_review")) {
+    INFO(target);
+    std::vector<int64_t> id;
+    {
+      auto db = recognizer::Database::open(target);
+      REQUIRE(db.ok());
+      for (const char* label : {"pick_up", "hold", "put_down"}) {
+        recognizer::LoggedInteraction e;
+        e.label = label, e.start = 1.0 + id.size(), e.end = e.start + 1, e.score = 0.01;
+        e.source = "replay:/no/such/recording.bsn";
+        e.keyframes = {test::uniform_feature(0.3f)};
+        id.push_back(*db->log_interaction(e));
+      }
+    }
+    ViewerOptions vo;
+    vo.db = target;
+    Served served(vo);
+    REQUIRE(served.viewer.mode() == "review");
+    const uint16_t port = served.port;
+    auto post = [&](const std::string& path, const std::string& body, const std::map<std::string, std::string>& h = kJson) {
+      return http_post("127.0.0.1", port, path, body, h);
+    };
+    const std::string a = std::to_string(id[0]), b = std::to_string(id[1]), c = std::to_string(id[2]);
+
+    // Refused before the database: another site, bad bodies.
+    CHECK(post("/api/reject", R"({"id":)" + a + R"(,"reason":""})", {}).status == 403);
+    CHECK(post("/api/reject", "not json").status == 400);
+    CHECK(post("/api/reject", R"({"id":)" + a + "}").status == 400);
+    CHECK(post("/api/reject", R"({"id":)" + a + R"(,"reason":"x","label":"hold"})").status == 400);
+    CHECK(post("/api/reject", R"({"id":)" + a + R"(,"reason":"bell"})").status == 400);
+    CHECK(post("/api/reject", R"({"id":-1,"reason":""})").status == 400);
+    CHECK(http_get("127.0.0.1", port, "/api/reject").status == 404);
+    // Refused by the database: 409 with its reason, naming the id.
+    auto unknown = post("/api/reject", R"({"id":999,"reason":""})");
+    CHECK(unknown.status == 409);
+    CHECK_THAT(unknown.body, Catch::Contains("no logged interaction with id 999"));
+    {
+      auto db = recognizer::Database::open(target);
+      CHECK(db->info()->log_rejected == 0);
+    }
+
+    auto ok = post("/api/reject", R"({"id":)" + a + R"(,"reason":"no contact"})");
+    REQUIRE(ok.status == 200);
+    const auto j = nlohmann::json::parse(ok.body);
+    CHECK(j["id"] == id[0]);
+    CHECK(j["state"] == "rejected");
+    CHECK(j["reason"] == "no contact");
+    auto again = post("/api/reject", R"({"id":)" + a + R"(,"reason":"twice"})");
+    CHECK(again.status == 409);
+    CHECK_THAT(again.body, Catch::Contains("logged interaction " + a) && Catch::Contains("already rejected"));
+    auto promote_rejected = post("/api/promote", R"({"id":)" + a + R"(,"label":"hold"})");
+    CHECK(promote_rejected.status == 409);
+    CHECK_THAT(promote_rejected.body, Catch::Contains("cannot be promoted"));
+    REQUIRE(post("/api/promote", R"({"id":)" + c + R"(,"label":"put_down"})").status == 200);
+    CHECK(post("/api/reject", R"({"id":)" + c + R"(,"reason":""})").status == 409);
+
+    // The page's list shows each entry's state.
+    auto log = http_get("127.0.0.1", port, "/api/log");
+    REQUIRE(log.status == 200);
+    std::map<int64_t, std::pair<std::string, std::string>> state;
+    const auto rows = nlohmann::json::parse(log.body);
+    for (const auto& row : rows["log"])
+      state[row["id"].get<int64_t>()] = {row["state"].get<std::string>(), row["reject_reason"].get<std::string>()};
+    CHECK(state[id[0]] == std::pair<std::string, std::string>{"rejected", "no contact"});
+    CHECK(state[id[1]].first == "logged");
+    CHECK(state[id[2]].first == "promoted");
+    served.viewer.shutdown();
+
+    // The same verdict through the command line on the other entry: the same record.
+    const std::string cmd = std::string(BISECTOR_BINARY) + " db reject " + b + " --reason 'no contact' --db '" + target + "' >/dev/null 2>&1";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    auto db = recognizer::Database::open(target);
+    REQUIRE(db.ok());
+    auto rejected = db->list_log(0, LogState::rejected);
+    REQUIRE(rejected.ok());
+    REQUIRE(rejected->size() == 2);
+    const auto& by_cli = (*rejected)[0];
+    const auto& by_page = (*rejected)[1];
+    CHECK(by_page.id == id[0]);
+    CHECK(by_cli.id == id[1]);
+    CHECK(by_page.reject_reason == by_cli.reject_reason);
+    CHECK(by_page.rejected_at.has_value());
+    CHECK(by_cli.rejected_at.has_value());
+    CHECK_FALSE(by_page.promoted_clip.has_value());
+    CHECK(by_page.label == "pick_up");  // the entry itself unchanged
+    CHECK(db->info()->log_rejected == 2);
+  }
 }

@@ -211,7 +211,7 @@ try {
   view.p.kill('SIGTERM');
 }
 
-// ---- review: play a logged interaction, promote it ----
+// ---- review: play a logged interaction, promote it, reject another ----
 const clipsIn = () => Number(/^clips\s+(\d+)/m.exec(execFileSync(args.bin, ['info', db], { encoding: 'utf8' }))[1]);
 const review = startView('--db', db);
 try {
@@ -239,6 +239,23 @@ try {
   const log = execFileSync(args.bin, ['db', 'list-log', '--db', db], { encoding: 'utf8' });
   const line = log.split('\n').find((l) => l.trim().startsWith(`${id} `));
   check('the log entry is marked promoted, as db promote marks it', line && !/\s-\s+replay:/.test(line), line);
+
+  // Reject another: the database records it exactly as `bisector db reject ID --reason R` does.
+  const rejectedIn = () => Number(/(\d+) rejected/.exec(execFileSync(args.bin, ['info', db], { encoding: 'utf8' }))[1]);
+  const rejBefore = rejectedIn();
+  const other = await page.$('#log tr[data-state="logged"]');
+  check('another logged interaction is left to reject', other !== null, `${rows} rows`);
+  const rid = await other.evaluate((r) => r.dataset.id);
+  await page.type('#reject-reason', 'no contact, e2e');
+  await other.$eval('.reject', (b) => b.click());
+  await page.waitForFunction(() => /rejected/.test(document.getElementById('review-status').textContent), { timeout: 30000 });
+  const rowState = await page.$eval(`#log tr[data-id="${rid}"]`, (r) => [r.dataset.state, r.querySelector('.reject').disabled, r.querySelector('.promote').disabled]);
+  check('the row shows it rejected (neither button left)', rowState[0] === 'rejected' && rowState[1] && rowState[2], JSON.stringify(rowState));
+  check('rejecting counts one more rejected entry (bisector info)', rejectedIn() === rejBefore + 1, `${rejBefore} -> ${rejectedIn()}`);
+  const rej = execFileSync(args.bin, ['db', 'list-log', '--state', 'rejected', '--db', db], { encoding: 'utf8' });
+  const rline = rej.split('\n').find((l) => l.trim().startsWith(`${rid} `));
+  check('db list-log --state rejected lists it with the reason', rline && /\srejected\s/.test(rline) && /\(rejected: no contact, e2e\)/.test(rline), rej);
+  check('the promoted entry is not listed as rejected', !rej.split('\n').some((l) => l.trim().startsWith(`${id} `)));
   check('no script errors in the review', errors.length === 0, errors.join('; '));
 } catch (e) {
   check('the review', false, `${e.stack}\n--- bisector stderr:\n${review.out.stderr.slice(-2000)}`);

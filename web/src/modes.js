@@ -77,7 +77,8 @@ export async function startReview(scene, state) {
     const rows = r.log.map((e) => {
       const tr = document.createElement('tr');
       tr.dataset.id = e.id;
-      if (e.promoted_clip !== null) tr.className = 'done';
+      tr.dataset.state = e.state;
+      if (e.state !== 'logged') tr.className = `done ${e.state}`;
       const td = (...kids) => { const c = document.createElement('td'); c.append(...kids); return c; };
       const sel = document.createElement('select');
       for (const c of new Set([e.label, ...classes])) { const o = document.createElement('option'); o.value = o.textContent = c; sel.append(o); }
@@ -98,7 +99,7 @@ export async function startReview(scene, state) {
       const promote = document.createElement('button');
       promote.className = 'promote';
       promote.textContent = e.promoted_clip !== null ? `clip ${e.promoted_clip}` : 'promote';
-      promote.disabled = e.promoted_clip !== null;
+      promote.disabled = e.state !== 'logged';
       promote.onclick = async () => {
         try {
           const r2 = await post('/api/promote', { id: e.id, label: sel.value });
@@ -107,15 +108,26 @@ export async function startReview(scene, state) {
         } catch (err) { $('review-status').textContent = String(err.message); }
       };
       const reject = document.createElement('button');
-      reject.textContent = 'reject';
-      reject.title = 'hide it from this list (the database keeps it; nothing is written)';
-      reject.onclick = () => tr.remove();
+      reject.className = 'reject';
+      reject.textContent = e.state === 'rejected' ? 'rejected' : 'reject';
+      reject.disabled = e.state !== 'logged';
+      reject.title = e.state === 'rejected'
+        ? `rejected${e.reject_reason ? `: ${e.reject_reason}` : ''}`
+        : 'record that it is not what it was recognised as (bisector db reject), with the reason above';
+      reject.onclick = async () => {
+        try {
+          const r2 = await post('/api/reject', { id: e.id, reason: $('reject-reason').value });
+          $('review-status').textContent = `interaction ${r2.id} rejected${r2.reason ? ` (${r2.reason})` : ''}`;
+          await refresh();
+        } catch (err) { $('review-status').textContent = String(err.message); }
+      };
       const what = document.createElement('div');
       const b = document.createElement('b');
       b.textContent = `#${e.id} ${e.label}`;
       const small = document.createElement('div');
       small.className = 'status';
-      small.textContent = `${(e.end - e.start).toFixed(1)} s, distance ${e.score.toPrecision(3)}`;
+      small.textContent = `${(e.end - e.start).toFixed(1)} s, distance ${e.score.toPrecision(3)}`
+        + (e.state === 'rejected' ? `, rejected${e.reject_reason ? `: ${e.reject_reason}` : ''}` : '');
       what.append(b, small);
       const actions = document.createElement('div');
       actions.className = 'actions';

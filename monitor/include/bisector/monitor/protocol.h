@@ -1,6 +1,6 @@
 // The monitor's message schema (docs/monitor.md), version kSchemaVersion: binary frames for the
 // volume (bone poses, the IBS, the object mesh), JSON text for the rest, and the page's
-// messages to the server, validated here. No network code: the fuzz target links this alone.
+// messages and review commands to the server, validated here. No network code: the fuzz target links this alone.
 #pragma once
 
 #include <bisector/result.h>
@@ -89,5 +89,28 @@ using ClientMessage = std::variant<ClientHello, SetLevel, Ping>;
 /// Validates size (<= kMaxClientMessageBytes), JSON syntax, the type, every field's presence,
 /// type and range, and that no unknown field is present. The error says what was wrong.
 Result<ClientMessage> parse_client_message(std::string_view text);
+
+// ---- the review's commands (bodies of HTTP POSTs to /api/, JSON objects) ----
+
+/// A class label the page may write: a letter, then up to 63 of A-Z a-z 0-9 _ : . -
+bool valid_label(std::string_view s);
+/// Longest reason the page may give for a rejection.
+inline constexpr size_t kMaxReasonBytes = 500;
+
+/// POST /api/promote {"id":N,"label":"L"}: what `bisector db promote N --class L` does.
+struct PromoteRequest {
+  int64_t id = 0;
+  std::string label;
+};
+/// POST /api/reject {"id":N,"reason":"..."}: what `bisector db reject N --reason ...` does.
+struct RejectRequest {
+  int64_t id = 0;
+  std::string reason;  ///< may be empty; printable text (no control characters)
+};
+/// Validate a body: a JSON object with exactly these fields, `id` an integer 1..2^62, the
+/// label valid_label, the reason a string of at most kMaxReasonBytes without control
+/// characters. The error says what was wrong.
+Result<PromoteRequest> parse_promote_request(std::string_view body);
+Result<RejectRequest> parse_reject_request(std::string_view body);
 
 }  // namespace bisector::monitor

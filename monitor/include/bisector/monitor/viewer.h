@@ -1,7 +1,7 @@
 // `bisector view`: the back ends of the page's viewer mode (one session: its frames, its
 // labelled segments and recognised events, the IBS of any frame, labelling a range) and review
 // mode (the database's interaction log: play each logged interaction from its recording,
-// promote it). Both answer the page's /api/ requests (server.h) and validate every one.
+// promote or reject it). Both answer the page's /api/ requests (server.h) and validate every one.
 #pragma once
 
 #include <bisector/monitor/server.h>

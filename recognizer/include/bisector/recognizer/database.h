@@ -14,11 +14,12 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace bisector::recognizer {
 
-inline constexpr int kSchemaVersion = 2;
+inline constexpr int kSchemaVersion = 3;
 
 /// The meta table's keys, named once (the database's own schema_version aside).
 namespace meta_key {
@@ -30,8 +31,12 @@ inline constexpr const char* kObjectThresholdPrefix = "threshold@";
 /// How many clips the stored thresholds were made from: "thresholds.clip_count", or
 /// "thresholds.<object>.clip_count" for one object's (recomputed when the count changes).
 std::string thresholds_made_from(const std::string& object);
+/// The prefix of those counts (all of them: "thresholds.").
+inline constexpr const char* kThresholdsMadeFromPrefix = "thresholds.";
 /// A LogWriter spill file: the id of the last entry written on (log_writer.h).
 inline constexpr const char* kSpillDrainedThrough = "spill.drained_through";
+/// A part of a sharded index: its ShardSpec, "I/N" (shard.h; `db merge` checks and drops it).
+inline constexpr const char* kShardSpec = "index.shard";
 }  // namespace meta_key
 
 /// One method's key-frames of a clip.
@@ -92,10 +97,23 @@ struct LoggedInteraction {
   std::vector<pipeline::FrameFeature> keyframes;
   double created_at = 0.0;  ///< unix seconds (filled by the database)
   std::optional<int64_t> promoted_clip;
+  /// Unix seconds it was rejected at (Database::reject_logged); a rejected entry stays in the
+  /// log, it is never promoted.
+  std::optional<double> rejected_at;
+  std::string reject_reason;  ///< why, as the reviewer gave it (may be empty)
   /// Unique per interaction (empty: the database makes one). A writer that sets it before the
   /// first attempt may retry freely: logging a key already stored returns the stored id.
   std::string key;
 };
+
+/// Where a logged interaction stands: neither promoted nor rejected yet, or one of the two
+/// (each final: a promoted entry cannot be rejected, nor a rejected one promoted).
+enum class LogState { logged, promoted, rejected };
+LogState log_state(const LoggedInteraction& e);
+/// "logged", "promoted", "rejected".
+const char* to_string(LogState s);
+/// The inverse of to_string; nullopt for any other name.
+std::optional<LogState> parse_log_state(std::string_view name);
 
 /// What Database::copy_from moved.
 struct CopyReport {
@@ -121,6 +139,7 @@ struct DatabaseInfo {
   std::map<std::string, std::map<std::string, int>> clips;  ///< method -> label -> count
   int sessions_indexed = 0, sessions_failed = 0;
   int log_entries = 0;
+  int log_promoted = 0, log_rejected = 0;  ///< of the log entries (the rest: logged)
   std::map<std::string, double> thresholds;  ///< label -> value, for all clips
   int clip_count = 0;                        ///< clips, each once whatever its methods
   std::map<std::string, std::map<std::string, int>> clips_by_object;  ///< label -> object -> count
@@ -191,16 +210,21 @@ class Database {
 
   // --- interaction log ---
   Result<int64_t> log_interaction(const LoggedInteraction& e);
-  /// Newest first; at most `limit` entries (0 = all).
-  Result<std::vector<LoggedInteraction>> list_log(int limit = 0);
+  /// Newest first; at most `limit` entries (0 = all); only those in `state` if given.
+  Result<std::vector<LoggedInteraction>> list_log(int limit = 0,
+                                                  std::optional<LogState> state = {});
   /// Turns logged interaction `log_id` into a clip of class `label` (its key-frames as that
-  /// method's clip); returns the new clip id. Promoting twice is an error.
+  /// method's clip); returns the new clip id. Promoting twice, or a rejected entry, is an error.
   Result<int64_t> promote(int64_t log_id, const std::string& label);
+  /// Records that logged interaction `log_id` is not what it was recognised as: the entry
+  /// stays (with the time and `reason`), it is only marked. An unknown id, or an entry already
+  /// promoted or rejected, is an error naming the id.
+  Status reject_logged(int64_t log_id, const std::string& reason = {});
 
   Result<DatabaseInfo> info();
 
   /// Copies everything of `src` (sessions, clips with their ids and every method's
-  /// key-frames, the interaction log with its promotions, thresholds and meta) into this
+  /// key-frames, the interaction log with its promotions and rejections, thresholds and meta) into this
   /// database, which must be empty; one transaction. Between the engines in either direction.
   Result<CopyReport> copy_from(Database& src);
 

@@ -38,7 +38,7 @@ Result<MergeReport> merge_databases(const std::vector<std::string>& parts,
 
 /// The differences between two databases, one line each, at most `limit` (0 = all): their
 /// sessions, clips (ids, fields, key-frames of every method: indices, times, blobs), meta and
-/// logged interactions. Only timestamps (created_at) are ignored. Empty: the same.
+/// logged interactions. Only timestamps (created_at, rejected_at) are ignored. Empty: the same.
 Result<std::vector<std::string>> database_differences(Database& a, Database& b, size_t limit = 20);
 
 }  // namespace bisector::recognizer

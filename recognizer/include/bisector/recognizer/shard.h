@@ -35,7 +35,7 @@ std::vector<std::string> select_shard(const std::vector<std::string>& files, con
 
 /// The meta key a part records its ShardSpec under ("index.shard" = "I/N"); `db merge` uses it
 /// to check that all N parts are there, and does not copy it.
-inline constexpr const char* kShardMetaKey = "index.shard";
+inline constexpr const char* kShardMetaKey = meta_key::kShardSpec;
 
 /// Records `s` in a part's meta; an Error if the database already records another part
 /// (indexing two parts into one file would make the completeness check lie).
