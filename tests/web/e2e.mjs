@@ -215,6 +215,9 @@ try {
 const clipsIn = () => Number(/^clips\s+(\d+)/m.exec(execFileSync(args.bin, ['info', db], { encoding: 'utf8' }))[1]);
 const review = startView('--db', db);
 try {
+  // The live run may have logged a single interaction: a second pass over the session (as fast
+  // as it goes) logs them again as new entries, so that one can be promoted and another rejected.
+  bisector('live', '--source', `replay:${session}?factor=0`, '--db', db);
   const before = clipsIn();
   const { page, errors } = await openMode(review, 'review');
   const rows = await page.$$eval('#log tr', (r) => r.length);
