@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(bisector VERSION 0.1.0 LANGUAGES C CXX)
 
 # bisector: live human-object interaction recognition with the Interaction Bisector Surface.
-# One library target per folder (config, drivers, replay, pipeline, recognizer), the
+# One library target per folder (config, drivers, replay, pipeline, synth, recognizer), the
 # `bisector` binary in apps/, Catch2 tests in tests/, benchmarks in bench/, fuzzers in fuzz/.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -55,6 +55,7 @@ add_subdirectory(config)
 add_subdirectory(drivers)
 add_subdirectory(replay)
 add_subdirectory(pipeline)
+add_subdirectory(synth)
 add_subdirectory(recognizer)
 add_subdirectory(monitor)
 add_subdirectory(web)

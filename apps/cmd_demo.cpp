@@ -7,7 +7,7 @@
 
 #include <bisector/recognizer/online_run.h>
 #include <bisector/recognizer/online_sinks.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -16,8 +16,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <iostream>
+#include <sstream>
 
 namespace bisector::apps {
 namespace {
@@ -59,11 +59,11 @@ int demo(const DemoArgs& a) {
 
   std::cout << "== 1. labelled synthetic dataset (" << a.clips << " clips at " << a.rate << " Hz) in " << dataset << "\n";
   if (!fs::exists(dataset / "manifest.tsv")) {
-    replay::synth::DatasetOptions d;
+    synth::DatasetOptions d;
     d.seed = a.seed;
     d.clips = a.clips;
     d.rate = a.rate;
-    auto rep = replay::synth::generate_dataset(dataset.string(), d, [](int done, int total) {
+    auto rep = synth::generate_dataset(dataset.string(), d, [](int done, int total) {
       if (done == total || done % 20 == 0) std::cout << "  generated " << done << "/" << total << "\n" << std::flush;
     });
     std::cout << fmt::format("  {} clips, {:.0f} s of motion\n", rep.rows.size(), rep.session_seconds);
@@ -98,13 +98,13 @@ int demo(const DemoArgs& a) {
     for (const auto& e : fs::directory_iterator(cont))
       if (e.path().extension() == ".bsn") files.push_back(e.path().string());
   if (files.empty()) {
-    replay::synth::ContinuousOptions c;
+    synth::ContinuousOptions c;
     c.seed = a.seed + 1000;
     c.sessions = 1;
     c.interactions = a.interactions;
     c.rate = 120.0;
     c.object = a.object;
-    files = replay::synth::generate_continuous(cont.string(), c);
+    files = synth::generate_continuous(cont.string(), c);
   }
   if (files.empty()) throw BisectorError("no continuous session was generated in " + cont.string());
   std::sort(files.begin(), files.end());

@@ -1,11 +1,11 @@
 // `bisector import bvh BODY.bvh ... -o SESSION`: real motion capture into a session, as if the
 // rig's sensors had recorded it. `bisector prop BODY.bvh ...`: an object for a body-only
-// capture, scripted from the motion (replay/prop.h), written as the track and mesh that
+// capture, scripted from the motion (synth/prop.h), written as the track and mesh that
 // `import bvh` takes (and, with --session, imported at once).
 #include <bisector/pipeline/plausibility.h>
 #include <bisector/replay/bvh_import.h>
-#include <bisector/replay/prop.h>
 #include <bisector/replay/session.h>
+#include <bisector/synth/prop.h>
 
 #include <spdlog/spdlog.h>
 
@@ -120,7 +120,7 @@ void run_import_bvh(ImportBvhArgs& a) {
 struct PropArgs {
   std::string bvh;
   BvhReadArgs read;
-  replay::PropRequest req;
+  synth::PropRequest req;
   std::string kind = "carry", hands = "both", foot = "auto";
   double scale = 0.0;
   std::string prefix, session;
@@ -136,9 +136,9 @@ void write_file(const std::string& path, const std::string& text) {
 }
 
 void run_prop(PropArgs& a) {
-  a.req.kind = *replay::parse_prop_kind(a.kind);
-  a.req.hands = *replay::parse_prop_hands(a.hands);
-  a.req.foot = *replay::parse_prop_foot(a.foot);
+  a.req.kind = *synth::parse_prop_kind(a.kind);
+  a.req.hands = *synth::parse_prop_hands(a.hands);
+  a.req.foot = *synth::parse_prop_foot(a.foot);
   if (a.scale > 0) {
     a.req.fit = false;
     a.req.scale = a.scale;
@@ -148,20 +148,20 @@ void run_prop(PropArgs& a) {
   if (!clip) throw BisectorError(clip.error());
   auto imp = replay::BvhImporter::create(*clip, opt);
   if (!imp) throw BisectorError(imp.error());
-  auto prop = replay::make_prop(*imp, a.req);
+  auto prop = synth::make_prop(*imp, a.req);
   if (!prop) throw BisectorError(Error{prop.error().message, a.bvh, {}, {}});
   const std::string track = a.prefix + ".track.csv", mesh = a.prefix + ".obj";
-  write_file(track, replay::prop_track_csv(*imp, *prop));
-  write_file(mesh, replay::prop_mesh_obj(*imp, *prop));
-  const replay::PropReport& r = prop->report;
+  write_file(track, synth::prop_track_csv(*imp, *prop));
+  write_file(mesh, synth::prop_mesh_obj(*imp, *prop));
+  const synth::PropReport& r = prop->report;
   std::printf("%s: %s %s -> %s, %s\n", a.bvh.c_str(), a.kind.c_str(), a.req.object.c_str(),
               track.c_str(), mesh.c_str());
   std::printf("  scale        %.3f of the dataset's %s%s\n", r.scale, a.req.object.c_str(),
               a.req.fit ? " (fitted to the motion)" : "");
-  if (a.req.kind == replay::PropKind::carry)
+  if (a.req.kind == synth::PropKind::carry)
     std::printf("  held         hand gap at most %.1f mm; released %.1f mm from where it comes to rest\n",
                 1000 * r.max_hand_gap, 1000 * r.release_jump);
-  if (a.req.kind == replay::PropKind::obstacle)
+  if (a.req.kind == synth::PropKind::obstacle)
     std::printf("  clearance    %.1f mm (the body's closest approach)\n", 1000 * r.clearance);
   std::printf("  penetration  %.1f mm%s%s\n", 1000 * r.max_penetration,
               r.penetration_bone.empty() ? "" : (" (" + r.penetration_bone).c_str(),

@@ -2,10 +2,10 @@
 // optional preview pictures.
 #include "commands.h"
 
-#include <bisector/replay/synth.h>
-#include <bisector/replay/synth_objects.h>
 #include <bisector/replay/synth_render.h>
 #include <bisector/result.h>
+#include <bisector/synth/generator.h>
+#include <bisector/synth/objects.h>
 
 #include <chrono>
 #include <filesystem>

@@ -2,12 +2,12 @@
 // running live — (a) a whole frame against qhull's Delaunay alone on the same sites (goal
 // <= 1.3), (b) full against culled input (goal >= 3x), frames per second per core (goal >= 30)
 // — plus peak heap memory per frame and the observed ranges of d_multi and d_PFH.
-// Frames: the synthetic dataset's clips (replay/synth.h), else CMU BVH with a scripted box.
+// Frames: the synthetic dataset's clips (synth/generator.h), else CMU BVH with a scripted box.
 #include <bisector/pipeline/feature.h>
 #include <bisector/pipeline/ibs.h>
 #include <bisector/pipeline/pfh.h>
-#include <bisector/replay/synth.h>
-#include <bisector/replay/synth_objects.h>
+#include <bisector/synth/generator.h>
+#include <bisector/synth/objects.h>
 
 #include "../tests/pipeline/feature_test_support.h"
 
@@ -123,7 +123,6 @@ PipelineConfig bench_culled_config() {
 
 // A few clips of the synthetic dataset, different objects and classes, 8 frames each.
 bool synthetic_sets(Data& d) {
-  namespace synth = replay::synth;
   std::vector<synth::ClipSpec> specs;
   try {
     specs = synth::default_dataset_specs(1, 185, 60.0);
@@ -166,7 +165,7 @@ bool synthetic_sets(Data& d) {
     s.near_shell = std::make_unique<FeatureEngine>(s.rig, near_cfg, shared);
     d.sets.push_back(std::move(s));
   }
-  d.source = "synthetic dataset (replay::synth), " + std::to_string(d.sets.size()) + " clips";
+  d.source = "synthetic dataset (bisector::synth), " + std::to_string(d.sets.size()) + " clips";
   return !d.sets.empty();
 }
 

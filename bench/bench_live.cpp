@@ -23,13 +23,13 @@
 #include <bisector/recognizer/online_eval.h>
 #include <bisector/recognizer/online_run.h>
 #include <bisector/replay/session.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <atomic>
 #include <cstdio>
-#include <fstream>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <thread>
@@ -56,7 +56,7 @@ const Fixture& fixture() {
     Fixture x;
     const fs::path dir = fs::temp_directory_path() / ("bisector-bench-live-" + std::to_string(::getpid()));
     fs::create_directories(dir);
-    replay::synth::ContinuousOptions c;
+    synth::ContinuousOptions c;
     c.seed = 21;
     c.sessions = 1;
     c.interactions = std::getenv("BISECTOR_BENCH_INTERACTIONS")
@@ -64,7 +64,7 @@ const Fixture& fixture() {
                          : 6;
     c.rate = 240.0;
     c.object = kObject;
-    const auto files = replay::synth::generate_continuous((dir / "continuous").string(), c);
+    const auto files = synth::generate_continuous((dir / "continuous").string(), c);
     x.session = files.at(0);
     auto rs = replay::read_session(x.session);
     if (!rs.ok()) throw BisectorError(rs.error().to_string());
@@ -77,10 +77,10 @@ const Fixture& fixture() {
       // The box's clips of the 185-clip table (30 Hz is what the database needs: the index
       // gives the features 10 frames per second), indexed as `bisector index --rate 10`.
       std::vector<std::string> clips;
-      for (const auto& spec : replay::synth::default_dataset_specs(1, 185, 30.0)) {
+      for (const auto& spec : synth::default_dataset_specs(1, 185, 30.0)) {
         if (spec.object != kObject) continue;
         const std::string p = (dir / (spec.id + ".bsn")).string();
-        replay::synth::write_session(p, replay::synth::generate_clip(spec));
+        synth::write_session(p, synth::generate_clip(spec));
         clips.push_back(p);
       }
       x.db = (dir / "box.db").string();

@@ -16,7 +16,7 @@
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
 #include <bisector/recognizer/retrieval.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <chrono>
 #include <cstdio>
@@ -286,11 +286,11 @@ BENCHMARK(BM_Query)->Args({1000000, kIndexed})->Unit(benchmark::kMillisecond)->I
 // clip's own duration (real time).
 double g_index_clips_per_s = 0, g_index_realtime = 0, g_index_rate = 0;
 void BM_IndexClip(benchmark::State& state) {
-  replay::synth::ClipSpec spec;
-  spec.cls = replay::synth::InteractionClass::pick_up;
+  synth::ClipSpec spec;
+  spec.cls = synth::InteractionClass::pick_up;
   spec.object = "box";
-  spec.variant = replay::synth::variants_for(spec.object, spec.cls).front();
-  const auto session = replay::synth::generate_clip(spec);
+  spec.variant = synth::variants_for(spec.object, spec.cls).front();
+  const auto session = synth::generate_clip(spec);
   const double rate = 10.0;
   g_index_rate = rate;
   EngineCache engines(cfg());

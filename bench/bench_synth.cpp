@@ -2,13 +2,13 @@
 // the 2-core build machine), reported as generated session-seconds per wall second.
 #include <benchmark/benchmark.h>
 
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 
-using namespace bisector::replay::synth;
+using namespace bisector::synth;
 
 static void BM_SynthDataset185(benchmark::State& state) {
   const std::string dir =

@@ -1,8 +1,8 @@
 # Each fuzz/fuzz_*.cpp is a libFuzzer target (configure with CXX=clang++ -DBISECTOR_FUZZ=ON).
 #
 # The parsers under test are compiled once more into a library of their own: these files
-# only, not the whole config/drivers/replay libraries (transports, the synthetic generator,
-# BVH retargeting...), which keeps the clang build (ASan, UBSan, coverage on every file) to a
+# only, not the whole config/drivers/replay libraries (transports, BVH retargeting, the
+# session writer...), which keeps the clang build (ASan, UBSan, coverage on every file) to a
 # few minutes in CI. A parser that comes to need another file fails to link here: add it.
 set(parser_srcs
     config/src/data_dir.cpp

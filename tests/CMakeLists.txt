@@ -14,7 +14,7 @@ function(bisector_add_test src)
   get_filename_component(base ${src} NAME_WE)
   set(tgt ${folder}_${base})
   add_executable(${tgt} ${src} $<TARGET_OBJECTS:bisector_catch_main>)
-  target_link_libraries(${tgt} PRIVATE bisector::recognizer Catch2::Catch2 bisector_options)
+  target_link_libraries(${tgt} PRIVATE bisector::recognizer bisector::synth Catch2::Catch2 bisector_options)
   target_compile_definitions(${tgt} PRIVATE
     BISECTOR_SHARED_DATA="${BISECTOR_SHARED_DATA}"
     BISECTOR_BINARY="$<TARGET_FILE:bisector>"
@@ -30,7 +30,7 @@ function(bisector_add_test src)
   set(BISECTOR_LAST_TEST ${tgt} PARENT_SCOPE)
 endfunction()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-foreach(folder config drivers replay pipeline recognizer monitor apps integration)
+foreach(folder config drivers replay pipeline synth recognizer monitor apps integration)
   file(GLOB tsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
   foreach(t ${tsrcs})
     bisector_add_test(${t})

@@ -2,7 +2,7 @@
 #pragma once
 
 #include <bisector/recognizer/online_pipeline.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 
@@ -17,7 +17,6 @@ namespace bisector::test {
 
 /// A generated pick-up of a box at 30 Hz (about 5 s, 16 sensors).
 inline std::shared_ptr<const replay::Session> make_clip(const std::string& id) {
-  namespace synth = replay::synth;
   synth::ClipSpec spec;
   spec.id = id;
   spec.cls = synth::InteractionClass::pick_up;

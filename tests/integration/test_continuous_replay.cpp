@@ -11,7 +11,7 @@
 #include <bisector/recognizer/online_setup.h>
 #include <bisector/recognizer/online_sinks.h>
 #include <bisector/replay/replay_source.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 
@@ -19,7 +19,6 @@
 #include <sstream>
 
 using namespace bisector;
-namespace synth = bisector::replay::synth;
 
 TEST_CASE("a continuous session replayed through the live pipeline: its interactions are recognised", "[slow]") {
   PipelineConfig cfg = default_pipeline_config();

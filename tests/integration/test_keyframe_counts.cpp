@@ -7,7 +7,7 @@
 #include <bisector/pipeline/frame_assembly.h>
 #include <bisector/recognizer/keyframes.h>
 #include <bisector/recognizer/online.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 
@@ -15,7 +15,6 @@
 #include <map>
 
 using namespace bisector;
-namespace synth = bisector::replay::synth;
 
 TEST_CASE("incremental and offline key-frame selections give comparable counts on dataset clips",
           "[keyframes]") {

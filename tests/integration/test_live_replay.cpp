@@ -7,7 +7,7 @@
 #include <bisector/recognizer/online_pipeline.h>
 #include <bisector/recognizer/online_sinks.h>
 #include <bisector/replay/replay_source.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include "live_test_support.h"
 

@@ -4,7 +4,7 @@
 #include <bisector/monitor/protocol.h>
 #include <bisector/monitor/viewer.h>
 #include <bisector/replay/session.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -20,9 +20,9 @@ namespace {
 
 std::string clip_session() {
   const fs::path p = fs::path(BISECTOR_TEST_TMP) / "monitor-viewer.bsn";
-  for (const auto& spec : replay::synth::default_dataset_specs(1, 185, 30.0))
+  for (const auto& spec : synth::default_dataset_specs(1, 185, 30.0))
     if (spec.object == "box") {
-      replay::synth::write_session(p.string(), replay::synth::generate_clip(spec));
+      synth::write_session(p.string(), synth::generate_clip(spec));
       break;
     }
   return p.string();

@@ -2,7 +2,7 @@
 // same mesh at the wrong scale (metres read as BVH units, or BVH units read as metres: a 5 m
 // box with the body inside it) is warned about, with the scale it assumed.
 #include <bisector/pipeline/plausibility.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 
@@ -17,14 +17,14 @@ bool has(const std::vector<std::string>& ws, const std::string& part) {
 }  // namespace
 
 TEST_CASE("object plausibility: the right scale passes, wrong scales are named") {
-  replay::synth::ClipSpec spec;
-  for (const auto& sp : replay::synth::default_dataset_specs(1, 185, 30.0))
+  synth::ClipSpec spec;
+  for (const auto& sp : synth::default_dataset_specs(1, 185, 30.0))
     if (sp.object == "box") {
       spec = sp;
       break;
     }
   REQUIRE(spec.object == "box");
-  const replay::Session s = replay::synth::generate_clip(spec);
+  const replay::Session s = synth::generate_clip(spec);
   REQUIRE(s.rig.object.has_value());
   RigConfig rig = s.rig;
 

@@ -2,7 +2,7 @@
 // session reported and skipped, a truncated one salvaged, a rerun that skips everything, and
 // a query that finds its own clip first.
 #include <bisector/recognizer/indexer.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 
@@ -18,16 +18,16 @@ TEST_CASE("index sessions, skip what is indexed, survive bad files, query", "[in
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::vector<std::string> files;
-  replay::synth::ClipSpec a;
-  a.id = "a", a.cls = replay::synth::InteractionClass::pick_up, a.object = "box";
-  a.variant = replay::synth::variants_for(a.object, a.cls).front();
+  synth::ClipSpec a;
+  a.id = "a", a.cls = synth::InteractionClass::pick_up, a.object = "box";
+  a.variant = synth::variants_for(a.object, a.cls).front();
   a.rate = 30.0;
-  replay::synth::ClipSpec b = a;
-  b.id = "b", b.cls = replay::synth::InteractionClass::hold, b.seed = 2;
-  b.variant = replay::synth::variants_for(b.object, b.cls).front();
+  synth::ClipSpec b = a;
+  b.id = "b", b.cls = synth::InteractionClass::hold, b.seed = 2;
+  b.variant = synth::variants_for(b.object, b.cls).front();
   for (const auto& spec : {a, b}) {
     const auto path = (dir / (spec.id + ".bsn")).string();
-    replay::synth::write_session(path, replay::synth::generate_clip(spec));
+    synth::write_session(path, synth::generate_clip(spec));
     files.push_back(path);
   }
   {

@@ -3,7 +3,7 @@
 #include <bisector/recognizer/indexer.h>
 #include <bisector/recognizer/merge.h>
 #include <bisector/recognizer/shard.h>
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
 
@@ -114,16 +114,16 @@ TEST_CASE("shards are deterministic, partition the sessions and are stable when 
 TEST_CASE("the merge of the parts is the single-machine database", "[shard][merge]") {
   const auto dir = fresh_dir("shard_merge");
   std::vector<std::string> files;
-  replay::synth::ClipSpec spec;
+  synth::ClipSpec spec;
   spec.object = "box", spec.rate = 30.0;
-  const replay::synth::InteractionClass classes[] = {replay::synth::InteractionClass::pick_up,
-                                                     replay::synth::InteractionClass::hold,
-                                                     replay::synth::InteractionClass::put_down};
+  const synth::InteractionClass classes[] = {synth::InteractionClass::pick_up,
+                                             synth::InteractionClass::hold,
+                                             synth::InteractionClass::put_down};
   for (int i = 0; i < 6; ++i) {
     spec.id = "c" + std::to_string(i), spec.cls = classes[i % 3], spec.seed = 10 + i;
-    spec.variant = replay::synth::variants_for(spec.object, spec.cls).front();
+    spec.variant = synth::variants_for(spec.object, spec.cls).front();
     const auto path = (dir / (spec.id + ".bsn")).string();
-    replay::synth::write_session(path, replay::synth::generate_clip(spec));
+    synth::write_session(path, synth::generate_clip(spec));
     files.push_back(path);
   }
   std::ofstream(dir / "corrupt.bsn") << "not a session";

@@ -3,18 +3,18 @@
 // and legs). Private to the generator.
 #pragma once
 
-#include "synth_track.h"
+#include "track.h"
 
-#include <bisector/replay/synth_body.h>
-#include <bisector/replay/synth_objects.h>
 #include <bisector/rig.h>
+#include <bisector/synth/objects.h>
+#include <bisector/synth/subject.h>
 
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 inline constexpr int kLeft = 0, kRight = 1;
 inline Bone hand_bone(int side) { return side == kLeft ? Bone::left_hand : Bone::right_hand; }
@@ -93,4 +93,4 @@ double bone_penetration(const RigConfig& rig, const ObjectModel& m, const FrameT
 /// Distance (m) from the object's surface to the surface of bone `b` (negative: inside).
 double bone_object_gap(const RigConfig& rig, const ObjectModel& m, const FrameTruth& f, Bone b);
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -1,10 +1,10 @@
-// Props for body-only captures (replay/prop.h) on real CMU clips: a carried box stays between
+// Props for body-only captures (synth/prop.h) on real CMU clips: a carried box stays between
 // the hands while held and rests before and after, nothing goes more than 2 cm into the floor,
 // an obstacle lies under the swing foot clear of the body, a seat meets the thighs; the track
 // and mesh round-trip through `import bvh`; bad requests are errors that say what is wrong.
 #include <bisector/replay/bvh_import.h>
-#include <bisector/replay/prop.h>
 #include <bisector/replay/session.h>
+#include <bisector/synth/prop.h>
 
 #include <catch2/catch.hpp>
 
@@ -14,6 +14,7 @@
 
 using namespace bisector;
 using namespace bisector::replay;
+using namespace bisector::synth;
 
 namespace {
 

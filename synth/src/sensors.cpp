@@ -1,12 +1,12 @@
 // Sensor realism: what 16 magnetic six-DoF sensors report for the true bone and object poses:
 // mounting offsets, noise, dropout bursts and field-distortion episodes.
-#include "synth_sensors.h"
+#include "sensors.h"
 
-#include "synth_rng.h"
+#include "rng.h"
 
 #include <algorithm>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 std::vector<SensorSample> sense(const std::vector<FrameTruth>& truth, const RigConfig& rig,
                                 const SensorRealism& re, uint64_t seed, double rate) {
@@ -104,4 +104,4 @@ std::vector<SensorSample> sense(const std::vector<FrameTruth>& truth, const RigC
   return out;
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -2,7 +2,7 @@
 // handled, scripted from the body's own motion, so that body-only mocap (the CMU database, a
 // lab's own subjects) becomes a body-object session the recognizer can be measured on.
 //
-// Three kinds, each built from one of the dataset's objects (synth::object_model) and placed by
+// Three kinds, each built from one of the dataset's objects (objects.h) and placed by
 // the motion itself:
 //  - carry:    the object rests on the floor (or on a support at the hands' height: a shelf, a
 //              table) until the grasp frame, where it sits between the hands (two hands: its
@@ -18,14 +18,14 @@
 #pragma once
 
 #include <bisector/replay/bvh_import.h>
-#include <bisector/replay/synth_objects.h>
 #include <bisector/result.h>
 #include <bisector/sample.h>
+#include <bisector/synth/objects.h>
 
 #include <string>
 #include <vector>
 
-namespace bisector::replay {
+namespace bisector::synth {
 
 enum class PropKind { carry, obstacle, seat };
 enum class PropHands { both, left, right };
@@ -33,7 +33,7 @@ enum class PropFoot { automatic, left, right };
 
 struct PropRequest {
   PropKind kind = PropKind::carry;
-  std::string object = "box";  ///< a dataset object (synth::object_names())
+  std::string object = "box";  ///< a dataset object (object_names())
   /// carry: the frame the hands take the object; obstacle: the frame the swing foot is over it;
   /// seat: a frame of the subject seated. BVH frame numbers.
   int frame = -1;
@@ -66,24 +66,24 @@ struct PropReport {
 };
 
 struct Prop {
-  synth::ObjectModel model;  ///< the (scaled) object, metres
-  int first_frame = 0;       ///< world[0] is BVH frame first_frame
-  std::vector<Pose> world;   ///< world-from-object per frame (metres, +Z up, floor z = 0)
+  ObjectModel model;        ///< the (scaled) object, metres
+  int first_frame = 0;      ///< world[0] is BVH frame first_frame
+  std::vector<Pose> world;  ///< world-from-object per frame (metres, +Z up, floor z = 0)
   PropReport report;
 };
 
 /// Scripts the prop over the clip of `imp`. Errors name the frame or option that is wrong.
-Result<Prop> make_prop(const BvhImporter& imp, const PropRequest& req);
+Result<Prop> make_prop(const replay::BvhImporter& imp, const PropRequest& req);
 
 /// The object track CSV of `import bvh --object-track` (BVH units and axes).
-std::string prop_track_csv(const BvhImporter& imp, const Prop& p);
+std::string prop_track_csv(const replay::BvhImporter& imp, const Prop& p);
 /// The prop's mesh as Wavefront OBJ in BVH units (so `import bvh` takes it with its default
 /// --mesh-scale, the BVH's own scale).
-std::string prop_mesh_obj(const BvhImporter& imp, const Prop& p);
+std::string prop_mesh_obj(const replay::BvhImporter& imp, const Prop& p);
 
 /// Parses "carry", "obstacle", "seat"; "both", "left", "right"; "auto", "left", "right".
 Result<PropKind> parse_prop_kind(const std::string& s);
 Result<PropHands> parse_prop_hands(const std::string& s);
 Result<PropFoot> parse_prop_foot(const std::string& s);
 
-}  // namespace bisector::replay
+}  // namespace bisector::synth

@@ -1,13 +1,13 @@
 // Building blocks of the motions: ray casts onto objects, reach poses, grasping, carrying,
 // picking up and putting down.
-#include "synth_motion.h"
+#include "motion.h"
 
 #include <bisector/result.h>
 
 #include <algorithm>
 #include <tuple>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 using Eigen::AngleAxisd;
 using Eigen::Quaterniond;
@@ -434,4 +434,4 @@ void do_place(MotionCtx& c, const Pose& target_in) {
   if (squat) b.set_stance(2 * b.rig().skeleton.hip_half_width + 0.02, 0.0, 0.35);
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

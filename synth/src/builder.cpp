@@ -1,11 +1,11 @@
 // The script builder: key poses, walking (footstep planning over obstacles), phases.
-#include "synth_builder.h"
+#include "builder.h"
 
 #include <bisector/result.h>
 
 #include <cmath>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 namespace {
 
 using Eigen::Vector3d;
@@ -327,4 +327,4 @@ Script ScriptBuilder::finish(double lead_out_nominal) {
   return std::move(s_);
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -2,11 +2,11 @@
 // and performs the interaction from there with a ScriptBuilder, recording its segment.
 #pragma once
 
-#include "synth_builder.h"
+#include "builder.h"
 
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 /// The state a motion works on (carried across interactions in continuous sessions).
 struct MotionCtx {
@@ -109,4 +109,4 @@ Pose stance_object(double fwd, double left, double z, double yaw);
 Pose broom_along(const Eigen::Vector3d& end, const Eigen::Vector3d& toward);
 double body_radius(const RigConfig& rig);
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -1,9 +1,9 @@
 // The motions of the four classes: pick up, put down, hold/manipulate, step over.
-#include "synth_motion.h"
+#include "motion.h"
 
 #include <bisector/result.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 void add_other_variants(std::vector<MotionVariant>& out);
 
@@ -445,4 +445,4 @@ const MotionVariant& motion_variant(const std::string& name) {
   throw BisectorError("unknown synthetic motion variant '" + name + "'");
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

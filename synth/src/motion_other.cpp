@@ -1,12 +1,12 @@
 // The "others": interactions unlike the four classes (sit, push, lean, kick, ride the broom,
 // jump into the hoop, read, drink, put on the hat).
-#include "synth_motion.h"
+#include "motion.h"
 
 #include <bisector/result.h>
 
 #include <algorithm>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 using Eigen::AngleAxisd;
 using Eigen::Quaterniond;
@@ -496,4 +496,4 @@ void add_other_variants(std::vector<MotionVariant>& v) {
   v.push_back({"put_on", o, false, place_table, {}, [](MotionCtx& c) { perform_use(c, "put_on"); }});
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

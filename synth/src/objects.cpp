@@ -1,14 +1,14 @@
 // The object catalogue of the synthetic dataset: sizes, parts, grasps and sensor placements.
 // Sizes are everyday ones (a 55 cm wheelie-less bin, a 72 cm table, ...); see
 // docs/synthetic-dataset.md for the table.
-#include <bisector/replay/synth_objects.h>
+#include <bisector/synth/objects.h>
 
 #include <bisector/result.h>
 
 #include <Eigen/Geometry>
 #include <map>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 namespace {
 
 using Eigen::AngleAxisd;
@@ -376,4 +376,4 @@ ObjectSpec object_spec(const ObjectModel& m, uint16_t first_id) {
   return spec;
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <string>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 /// One synthetic subject.
 struct SubjectSpec {
@@ -61,4 +61,4 @@ struct FrameTruth {
   double grip_miss = 0.0;
 };
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

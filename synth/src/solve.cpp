@@ -1,10 +1,10 @@
 // The body solver: heading frame -> pelvis and torso -> two-bone IK for legs and arms -> the
 // object's pose from its phase (rigid with the carrying bone, at rest, or procedural).
-#include "synth_script.h"
+#include "script.h"
 
 #include <bisector/result.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 namespace {
 
 using Eigen::AngleAxisd;
@@ -302,4 +302,4 @@ double body_penetration(const RigConfig& rig, const ObjectModel& m, const FrameT
   return pen;
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

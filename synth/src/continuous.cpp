@@ -1,9 +1,9 @@
 // Continuous sessions: one subject and one object, several interactions chained with idle
 // standing and walking between them; the object stays where the last interaction left it.
-#include "synth_motion.h"
-#include "synth_sensors.h"
+#include "motion.h"
+#include "sensors.h"
 
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
 #include <algorithm>
 #include <bisector/result.h>
@@ -13,7 +13,7 @@
 
 #include <fmt/format.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 using Eigen::Vector3d;
 
@@ -228,8 +228,8 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
     clip.max_penetration = std::max(clip.max_penetration, body_penetration(rig, obj, f));
     clip.max_grip_miss = std::max(clip.max_grip_miss, f.grip_miss);
   }
-  Session& ses = clip.session;
-  ses.format_version = kSessionFormatVersion;
+  replay::Session& ses = clip.session;
+  ses.format_version = replay::kSessionFormatVersion;
   ses.rig = rig;
   ses.metadata.subject = spec.subject.name;
   ses.metadata.object = object;
@@ -241,7 +241,7 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int k) {
   ses.samples = sense(clip.truth, rig, spec.realism, spec.seed, spec.rate);
   uint32_t id = 1;
   for (const auto& seg : s.segments) {
-    Annotation a;
+    replay::Annotation a;
     a.id = id++;
     a.start = seg.start;
     a.end = seg.end;
@@ -273,4 +273,4 @@ std::vector<std::string> generate_continuous(const std::string& dir, const Conti
   return paths;
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

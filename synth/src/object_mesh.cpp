@@ -1,5 +1,5 @@
 // Triangle meshes of the synthetic objects' primitives, and their OBJ files.
-#include <bisector/replay/synth_objects.h>
+#include <bisector/synth/objects.h>
 
 #include <bisector/result.h>
 
@@ -8,7 +8,7 @@
 
 #include <fmt/format.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 namespace {
 
 using Eigen::Vector3d;
@@ -148,6 +148,8 @@ TriMesh object_mesh(const ObjectModel& m) {
 
 std::string object_obj_text(const ObjectModel& m) {
   const TriMesh mesh = object_mesh(m);
+  // The third line keeps the generator's old namespace (bisector::replay::synth): it stands in
+  // the committed meshes of config/objects/, which must stay what the generator writes.
   std::string out = fmt::format(
       "# {} - synthetic dataset object (bisector synth), metres.\n"
       "# Object frame: origin at the footprint centre on its support, +Z up at rest.\n"
@@ -178,4 +180,4 @@ std::vector<std::string> write_object_meshes(const std::string& dir) {
   return paths;
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -3,9 +3,9 @@
 #include <catch2/catch.hpp>
 
 #include <bisector/replay/session.h>
-#include <bisector/replay/synth.h>
-#include <bisector/replay/synth_objects.h>
 #include <bisector/rig.h>
+#include <bisector/synth/generator.h>
+#include <bisector/synth/objects.h>
 
 #include <fmt/format.h>
 
@@ -19,7 +19,7 @@
 
 using namespace bisector;
 using namespace bisector::replay;
-using namespace bisector::replay::synth;
+using namespace bisector::synth;
 using Eigen::Vector3d;
 
 namespace {

@@ -1,14 +1,14 @@
 // One synthetic clip: plan the motion (retrying with more clearance if the body would pass
 // through the object), solve every frame, add sensor realism, package as a Session.
-#include "synth_motion.h"
-#include "synth_sensors.h"
+#include "motion.h"
+#include "sensors.h"
 
-#include <bisector/replay/synth.h>
 #include <bisector/result.h>
+#include <bisector/synth/generator.h>
 
 #include <fmt/format.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 using Eigen::Vector3d;
 
@@ -101,8 +101,8 @@ SynthClip simulate_clip(const ClipSpec& spec) {
   clip.max_penetration = best_pen;
   for (const FrameTruth& f : clip.truth) clip.max_grip_miss = std::max(clip.max_grip_miss, f.grip_miss);
 
-  Session& ses = clip.session;
-  ses.format_version = kSessionFormatVersion;
+  replay::Session& ses = clip.session;
+  ses.format_version = replay::kSessionFormatVersion;
   ses.rig = rig;
   ses.metadata.subject = spec.subject.name;
   ses.metadata.object = spec.object;
@@ -128,7 +128,7 @@ SynthClip simulate_clip(const ClipSpec& spec) {
   ses.samples = sense(clip.truth, rig, spec.realism, mix_seed(spec.seed, 2), spec.rate);
   uint32_t id = 1;
   for (const ScriptSegment& seg : s.segments) {
-    Annotation a;
+    replay::Annotation a;
     a.id = id++;
     a.start = seg.start;
     a.end = seg.end;
@@ -139,16 +139,16 @@ SynthClip simulate_clip(const ClipSpec& spec) {
   return clip;
 }
 
-Session generate_clip(const ClipSpec& spec) { return simulate_clip(spec).session; }
+replay::Session generate_clip(const ClipSpec& spec) { return simulate_clip(spec).session; }
 
-void write_session(const std::string& path, const Session& s) {
-  SessionWriterOptions opts;
+void write_session(const std::string& path, const replay::Session& s) {
+  replay::SessionWriterOptions opts;
   opts.flush_interval = 0.5;
   opts.sync_interval = 0.0;  // generated data: no need to fdatasync as we go
-  SessionWriter w(path, s.metadata, s.rig, opts);
+  replay::SessionWriter w(path, s.metadata, s.rig, opts);
   w.write(s.samples);
   for (const auto& a : s.annotations) w.annotate(a);
   w.close();
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -1,5 +1,5 @@
 // Props for body-only captures: see prop.h.
-#include <bisector/replay/prop.h>
+#include <bisector/synth/prop.h>
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace bisector::replay {
+namespace bisector::synth {
 namespace {
 
 using Eigen::Quaterniond;
@@ -19,13 +19,13 @@ constexpr double kFloorSnap = 0.05;  // m
 constexpr double kAxisStep = 0.02;   // m
 constexpr double kObstacleMargin = 0.02;  // m, clearance a fitted obstacle keeps from the body
 
-synth::ObjectModel scaled(const synth::ObjectModel& m, double s) {
-  synth::ObjectModel o = m;
+ObjectModel scaled(const ObjectModel& m, double s) {
+  ObjectModel o = m;
   for (auto& p : o.parts) {
     p.pose.position *= s;
     p.size *= s;
   }
-  for (synth::Grasp* g : {&o.one_hand, &o.two_left, &o.two_right}) g->point *= s;
+  for (Grasp* g : {&o.one_hand, &o.two_left, &o.two_right}) g->point *= s;
   if (o.lift) o.lift->point *= s;
   for (auto& sp : o.sensors) sp.position *= s;
   o.use_in_rest.position *= s;
@@ -57,7 +57,7 @@ struct Body {
 };
 
 // The lowest point of the object's mesh at pose `p` (z, metres).
-double lowest(const synth::TriMesh& mesh, const Pose& p) {
+double lowest(const TriMesh& mesh, const Pose& p) {
   double z = 1e300;
   for (const auto& v : mesh.vertices) z = std::min(z, p.apply(v).z());
   return z;
@@ -65,14 +65,14 @@ double lowest(const synth::TriMesh& mesh, const Pose& p) {
 
 // Penetration of bone b into the object at pose `obj` (metres, > 0 inside), sampled along the
 // bone's axis: radius minus the axis point's distance to the surface.
-double bone_depth(const Body& body, int i, Bone b, const synth::ObjectModel& m, const Pose& obj) {
+double bone_depth(const Body& body, int i, Bone b, const ObjectModel& m, const Pose& obj) {
   const Pose inv = obj.inverse();
   const double len = body.length(b);
   const int steps = std::max(2, static_cast<int>(std::ceil(len / kAxisStep)));
   double worst = -1e300;
   for (int k = 0; k <= steps; ++k) {
     const Vector3d p = inv.apply(body.point(i, b, static_cast<double>(k) / steps));
-    worst = std::max(worst, body.radius(b) - synth::object_sdf(m, p));
+    worst = std::max(worst, body.radius(b) - object_sdf(m, p));
   }
   return worst;
 }
@@ -103,7 +103,7 @@ Vector3d facing(const Body& body, int i) {
 
 // The object levelled (yaw only) and set down: on the floor if it is within kFloorSnap of it
 // (or below it), else on a support at its height. Returns the support height.
-double come_to_rest(const synth::TriMesh& mesh, Pose& p) {
+double come_to_rest(const TriMesh& mesh, Pose& p) {
   const Vector3d x = horizontal(p.orientation * Vector3d::UnitX());
   p.orientation = yaw_rotation(x.norm() > 1e-9 ? heading(x) : 0.0);
   const double low = lowest(mesh, p);
@@ -115,7 +115,7 @@ double come_to_rest(const synth::TriMesh& mesh, Pose& p) {
 }
 
 struct Context {
-  const BvhImporter& imp;
+  const replay::BvhImporter& imp;
   const PropRequest& req;
   Body body;
   int first = 0;
@@ -123,7 +123,7 @@ struct Context {
   int local(int bvh_frame) const { return bvh_frame - first; }
 };
 
-Result<Prop> script_carry(Context& c, const synth::ObjectModel& base) {
+Result<Prop> script_carry(Context& c, const ObjectModel& base) {
   const PropRequest& req = c.req;
   const Body& body = c.body;
   const int g = c.local(req.frame);
@@ -178,7 +178,7 @@ Result<Prop> script_carry(Context& c, const synth::ObjectModel& base) {
     // One hand: a grasp from above (normal up) lies under the palm, the object facing away
     // from the body; a grasp on a side has the object on the far side of the hand from the
     // body's midline (a bin carried by its rim at the side).
-    const synth::Grasp& gr = base.one_hand;
+    const Grasp& gr = base.one_hand;
     const Vector3d centre = body.centre(g, hand);
     const Vector3d n_h = horizontal(gr.normal);
     double yaw = heading(facing(body, g));
@@ -194,7 +194,7 @@ Result<Prop> script_carry(Context& c, const synth::ObjectModel& base) {
   }
   prop.model = scaled(base, s);
   rep.scale = s;
-  const synth::TriMesh mesh = synth::object_mesh(prop.model);
+  const TriMesh mesh = object_mesh(prop.model);
 
   // Before the grasp: at rest where the hands find it (levelled; on the floor or a support).
   Pose rest0 = obj;
@@ -261,14 +261,14 @@ Result<Prop> script_carry(Context& c, const synth::ObjectModel& base) {
     const Pose inv = prop.world[i].inverse();
     for (Bone h : {Bone::left_hand, Bone::right_hand}) {
       if (!two && h != hand) continue;
-      const double gap = synth::object_sdf(prop.model, inv.apply(body.centre(i, h))) - body.radius(h);
+      const double gap = object_sdf(prop.model, inv.apply(body.centre(i, h))) - body.radius(h);
       rep.max_hand_gap = std::max(rep.max_hand_gap, gap);
     }
   }
   return prop;
 }
 
-Result<Prop> script_obstacle(Context& c, const synth::ObjectModel& base) {
+Result<Prop> script_obstacle(Context& c, const ObjectModel& base) {
   const Body& body = c.body;
   const int f = c.local(c.req.frame);
   const Vector3d la = body.bone(f, Bone::left_foot).position;
@@ -294,7 +294,7 @@ Result<Prop> script_obstacle(Context& c, const synth::ObjectModel& base) {
   };
   // Frames whose pelvis is this far (horizontally) from the obstacle cannot touch it.
   const double reach = 1.3 + base.half_extent.head<2>().norm();
-  auto clearance = [&](const synth::ObjectModel& m, const Pose& at) {
+  auto clearance = [&](const ObjectModel& m, const Pose& at) {
     Approach a;
     for (int i = 0; i < c.count; ++i) {
       if (horizontal(body.bone(i, Bone::torso).position - at.position).norm() > reach) continue;
@@ -347,7 +347,7 @@ Result<Prop> script_obstacle(Context& c, const synth::ObjectModel& base) {
   return prop;
 }
 
-Result<Prop> script_seat(Context& c, const synth::ObjectModel& base) {
+Result<Prop> script_seat(Context& c, const ObjectModel& base) {
   const Body& body = c.body;
   const int f = c.local(c.req.frame);
   if (!(base.seat_height > 0))
@@ -383,13 +383,13 @@ Result<Prop> script_seat(Context& c, const synth::ObjectModel& base) {
 
 }  // namespace
 
-Result<Prop> make_prop(const BvhImporter& imp, const PropRequest& req) {
-  const synth::ObjectModel* base = nullptr;
+Result<Prop> make_prop(const replay::BvhImporter& imp, const PropRequest& req) {
+  const ObjectModel* base = nullptr;
   try {
-    base = &synth::object_model(req.object);
+    base = &object_model(req.object);
   } catch (const BisectorError&) {
     std::string names;
-    for (const auto& n : synth::object_names()) names += (names.empty() ? "" : ", ") + n;
+    for (const auto& n : object_names()) names += (names.empty() ? "" : ", ") + n;
     return Error{"unknown object '" + req.object + "' (one of " + names + ")", {}, {}, {}};
   }
   if (!req.fit && !(req.scale > 0)) return Error{"the object scale must be positive", {}, {}, {}};
@@ -416,7 +416,7 @@ Result<Prop> make_prop(const BvhImporter& imp, const PropRequest& req) {
   p.first_frame = c.first;
 
   // Checks over the whole clip: the lowest object point, and the body inside the object.
-  const synth::TriMesh mesh = synth::object_mesh(p.model);
+  const TriMesh mesh = object_mesh(p.model);
   p.report.lowest_point = 1e300;
   const int g = c.local(req.frame);
   const int r = req.release < 0 ? c.count - 1 : c.local(req.release);
@@ -440,7 +440,7 @@ Result<Prop> make_prop(const BvhImporter& imp, const PropRequest& req) {
   return made;
 }
 
-std::string prop_track_csv(const BvhImporter& imp, const Prop& p) {
+std::string prop_track_csv(const replay::BvhImporter& imp, const Prop& p) {
   std::string out = "frame,x,y,z,qw,qx,qy,qz\n";
   for (size_t i = 0; i < p.world.size(); ++i) {
     const Pose f = imp.to_file(p.world[i]);
@@ -452,12 +452,12 @@ std::string prop_track_csv(const BvhImporter& imp, const Prop& p) {
   return out;
 }
 
-std::string prop_mesh_obj(const BvhImporter& imp, const Prop& p) {
+std::string prop_mesh_obj(const replay::BvhImporter& imp, const Prop& p) {
   // The object frame is the world frame's orientation up to the BVH's axes: the mesh is written
   // in object coordinates, so only the unit changes.
-  synth::ObjectModel m = scaled(p.model, 1.0 / imp.scale());
+  ObjectModel m = scaled(p.model, 1.0 / imp.scale());
   m.name = p.model.name;
-  return synth::object_obj_text(m);
+  return object_obj_text(m);
 }
 
 Result<PropKind> parse_prop_kind(const std::string& s) {
@@ -479,4 +479,4 @@ Result<PropFoot> parse_prop_foot(const std::string& s) {
   return Error{"foot must be auto, left or right, not '" + s + "'", {}, {}, {}};
 }
 
-}  // namespace bisector::replay
+}  // namespace bisector::synth

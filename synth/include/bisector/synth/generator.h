@@ -6,7 +6,7 @@
 #pragma once
 
 #include <bisector/replay/session.h>
-#include <bisector/replay/synth_body.h>
+#include <bisector/synth/subject.h>
 
 #include <Eigen/Core>
 
@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 /// The paper's four classes plus "others".
 enum class InteractionClass : uint8_t { pick_up = 0, put_down, hold, step_over, other };
@@ -96,7 +96,7 @@ struct ClipSpec {
 /// A generated clip: the session (header, samples, annotations) and the true per-frame state.
 struct SynthClip {
   ClipSpec spec;
-  Session session;
+  replay::Session session;
   std::vector<FrameTruth> truth;   ///< one per device frame
   double max_penetration = 0.0;    ///< m, the generator's own check (bone axes vs object)
   int attempts = 1;                ///< plans tried until the motion was collision-free
@@ -106,9 +106,9 @@ struct SynthClip {
 /// Generates one clip in memory. Throws BisectorError for an unknown object or variant.
 SynthClip simulate_clip(const ClipSpec& spec);
 /// Just the session of simulate_clip().
-Session generate_clip(const ClipSpec& spec);
+replay::Session generate_clip(const ClipSpec& spec);
 /// Writes a session with SessionWriter (header, samples, annotations).
-void write_session(const std::string& path, const Session& s);
+void write_session(const std::string& path, const replay::Session& s);
 
 /// One (object, class) cell of the default dataset's assignment table.
 struct TableCell {
@@ -172,4 +172,4 @@ SynthClip simulate_continuous(const ContinuousOptions& opts, int session_index);
 /// Writes dir/continuous_<k>.bsn and dir/continuous.tsv (the segments). Returns the paths.
 std::vector<std::string> generate_continuous(const std::string& dir, const ContinuousOptions& opts);
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

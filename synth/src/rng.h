@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 inline uint64_t splitmix64(uint64_t& x) {
   uint64_t z = (x += 0x9E3779B97F4A7C15ull);
@@ -41,4 +41,4 @@ class Rng {
   uint64_t s_;
 };
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

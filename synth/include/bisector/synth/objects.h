@@ -18,7 +18,7 @@
 #include <string_view>
 #include <vector>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 /// One solid primitive, placed in the object frame by `pose` (object-from-primitive).
 struct Primitive {
@@ -97,4 +97,4 @@ std::vector<std::string> write_object_meshes(const std::string& dir);
 /// sensors with ids `first_id`, `first_id + 1`.
 ObjectSpec object_spec(const ObjectModel& m, uint16_t first_id = 14);
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -1,7 +1,7 @@
 // Synthetic subjects: the default rig scaled to a standing height and build.
-#include <bisector/replay/synth_body.h>
+#include <bisector/synth/subject.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 RigConfig subject_rig(const SubjectSpec& s, const std::optional<ObjectSpec>& object) {
   RigConfig rig = default_rig();
@@ -59,4 +59,4 @@ double standing_pelvis_height(const RigConfig& rig) {
          0.995 * (rig.bone(Bone::left_thigh).length + rig.bone(Bone::left_shin).length);
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

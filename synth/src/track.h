@@ -11,7 +11,7 @@
 #include <cmath>
 #include <vector>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 namespace track_detail {
 template <typename V>
@@ -129,4 +129,4 @@ class QuatTrack {
   std::vector<Eigen::Quaterniond> q_;
 };
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

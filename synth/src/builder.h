@@ -2,12 +2,12 @@
 // object's phases and the labelled segments. Motions (synth_motion_*.cpp) are written with it.
 #pragma once
 
-#include "synth_rng.h"
-#include "synth_script.h"
+#include "rng.h"
+#include "script.h"
 
-#include <bisector/replay/synth.h>
+#include <bisector/synth/generator.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 /// An angle wrapped to [-pi, pi].
 inline double wrap_pi(double a) {
@@ -112,4 +112,4 @@ class ScriptBuilder {
   std::vector<std::pair<double, UpperKey>> upper_keys_;
 };
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth

@@ -1,9 +1,9 @@
 // The default dataset: the (object, class) assignment table, the clip specs drawn from a
 // seed, the parallel writer and the manifest.
-#include <bisector/replay/synth.h>
 #include <bisector/result.h>
+#include <bisector/synth/generator.h>
 
-#include "synth_rng.h"
+#include "rng.h"
 
 #include <algorithm>
 #include <atomic>
@@ -15,7 +15,7 @@
 
 #include <fmt/format.h>
 
-namespace bisector::replay::synth {
+namespace bisector::synth {
 
 namespace {
 using IC = InteractionClass;
@@ -276,4 +276,4 @@ DatasetReport generate_dataset(const std::string& dir, const DatasetOptions& opt
   return rep;
 }
 
-}  // namespace bisector::replay::synth
+}  // namespace bisector::synth
