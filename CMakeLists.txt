@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(bisector VERSION 0.1.0 LANGUAGES C CXX)
 
 # bisector: live human-object interaction recognition with the Interaction Bisector Surface.
-# One library target per folder (config, drivers, replay, pipeline, recognizer), the
+# One library target per folder (config, drivers, replay, pipeline, recognizer, viz, monitor), the
 # `bisector` binary in apps/, Catch2 tests in tests/, benchmarks in bench/, fuzzers in fuzz/.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -56,6 +56,7 @@ add_subdirectory(drivers)
 add_subdirectory(replay)
 add_subdirectory(pipeline)
 add_subdirectory(recognizer)
+add_subdirectory(viz)
 add_subdirectory(monitor)
 add_subdirectory(web)
 add_subdirectory(apps)
@@ -76,6 +77,6 @@ include(BisectorInstall)
 
 message(STATUS "bisector options:")
 foreach(opt BISECTOR_SANITIZE BISECTOR_TESTS BISECTOR_BENCH BISECTOR_FUZZ BISECTOR_PYTHON
-            BISECTOR_WITH_LIBUSB BISECTOR_WITH_SOCKETCAN BISECTOR_WITH_UMOCKDEV)
+            BISECTOR_WITH_LIBUSB BISECTOR_WITH_SOCKETCAN BISECTOR_WITH_UMOCKDEV BISECTOR_WITH_CAIRO)
   message(STATUS "  ${opt} = ${${opt}}")
 endforeach()

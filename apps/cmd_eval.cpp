@@ -2,6 +2,8 @@
 // feature method in the database: leave-one-out PR curves, AP per class, mAP, the plots.
 #include <bisector/recognizer/eval.h>
 #include <bisector/recognizer/indexer.h>
+#include <bisector/viz/canvas.h>
+#include <bisector/viz/plots.h>
 
 #include <fmt/format.h>
 
@@ -59,6 +61,8 @@ void print_result(const recognizer::MethodResult& res, double sep, int empty) {
 }
 
 void run_eval(const EvalArgs& a) {
+  // The plots are part of eval's output: say so before the distances take their time.
+  if (Status st = viz::drawing_available(); !st.ok()) throw BisectorError(st.error());
   const PipelineConfig cfg = config_or_default(a.config);
   if (!a.queries.empty() && !a.group.empty())
     throw BisectorError("--queries and --group go separately: queries from another database are never "
@@ -134,13 +138,13 @@ void run_eval(const EvalArgs& a) {
     const double sep = ni && ne && intra > 0 ? (inter / ne) / (intra / ni) : 0.0;
     print_result(res, sep, empty);
     const std::string png = a.out + "/matrix-" + name + ".png";
-    if (auto st = recognizer::write_matrix_plot(
+    if (auto st = viz::write_matrix_plot(
             png, fmt::format("{} (mAP {:.3f})", name, res.map), d, labels);
         !st.ok())
       throw BisectorError(st.error());
     results.push_back(std::move(res));
   }
-  if (auto st = recognizer::write_pr_plot(a.out + "/pr.png", results); !st.ok())
+  if (auto st = viz::write_pr_plot(a.out + "/pr.png", results); !st.ok())
     throw BisectorError(st.error());
   const std::string scope = a.same_object ? " Only clips of the query's object are ranked (--same-object)." : "";
   const std::string note =

@@ -5,7 +5,7 @@
 #include <bisector/recognizer/database.h>
 #include <bisector/replay/session.h>
 
-#include <toml++/toml.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -25,57 +25,59 @@ namespace {
 using replay::ReadSession;
 using replay::SessionSummary;
 
-toml::table to_table(const ReadSession& rs, const SessionSummary& sum) {
+using nlohmann::json;
+
+// Keys sorted (json's std::map), as the toml++ formatter that wrote this before sorted them.
+json to_json(const ReadSession& rs, const SessionSummary& sum) {
   const replay::Session& s = rs.session;
   const double t0 = replay::session_start(s);
-  toml::table extra;
-  for (const auto& [k, v] : s.metadata.extra) extra.insert(k, v);
-  toml::array sensors;
+  json extra = json::object();
+  for (const auto& [k, v] : s.metadata.extra) extra[k] = v;
+  json sensors = json::array();
   for (const auto& sn : sum.sensors) {
-    toml::table st;
+    json st = json::object();
     for (size_t i = 0; i < sn.status.size(); ++i)
-      st.insert(std::string(status_name(SensorStatus(i))), int64_t(sn.status[i]));
-    sensors.push_back(toml::table{{"id", int64_t(sn.id)},
-                                  {"on", sn.on},
-                                  {"samples", int64_t(sn.samples)},
-                                  {"status", std::move(st)}});
+      st[std::string(status_name(SensorStatus(i)))] = int64_t(sn.status[i]);
+    sensors.push_back({{"id", int64_t(sn.id)},
+                       {"on", sn.on},
+                       {"samples", int64_t(sn.samples)},
+                       {"status", std::move(st)}});
   }
-  toml::table events;
-  for (const auto& [k, n] : sum.events) events.insert(k, int64_t(n));
-  toml::array segments;
+  json events = json::object();
+  for (const auto& [k, n] : sum.events) events[k] = int64_t(n);
+  json segments = json::array();
   for (const auto& a : s.annotations)
-    segments.push_back(toml::table{{"id", int64_t(a.id)},
-                                   {"start", a.start - t0},
-                                   {"end", a.end - t0},
-                                   {"host_start", a.start},
-                                   {"host_end", a.end},
-                                   {"class", a.label},
-                                   {"object", a.object}});
-  toml::table t{{"path", rs.path},
-                {"format_version", int64_t(s.format_version)},
-                {"subject", s.metadata.subject},
-                {"object", s.metadata.object},
-                {"notes", s.metadata.notes},
-                {"extra", std::move(extra)},
-                {"rig", s.rig.name},
-                {"nominal_rate", sum.nominal_rate},
-                {"measured_rate", sum.measured_rate},
-                {"first_time", sum.first_time},
-                {"last_time", sum.last_time},
-                {"duration", sum.duration},
-                {"samples", int64_t(sum.samples)},
-                {"frames", int64_t(sum.frames)},
-                {"first_frame", int64_t(sum.first_frame)},
-                {"last_frame", int64_t(sum.last_frame)},
-                {"missing_samples", int64_t(sum.missing_samples)},
-                {"frame_gaps", int64_t(sum.frame_gaps)},
-                {"dropped_frames", int64_t(sum.dropped_frames)},
-                {"sensors", std::move(sensors)},
-                {"events", std::move(events)},
-                {"segments", std::move(segments)}};
+    segments.push_back({{"id", int64_t(a.id)},
+                        {"start", a.start - t0},
+                        {"end", a.end - t0},
+                        {"host_start", a.start},
+                        {"host_end", a.end},
+                        {"class", a.label},
+                        {"object", a.object}});
+  json t{{"path", rs.path},
+         {"format_version", int64_t(s.format_version)},
+         {"subject", s.metadata.subject},
+         {"object", s.metadata.object},
+         {"notes", s.metadata.notes},
+         {"extra", std::move(extra)},
+         {"rig", s.rig.name},
+         {"nominal_rate", sum.nominal_rate},
+         {"measured_rate", sum.measured_rate},
+         {"first_time", sum.first_time},
+         {"last_time", sum.last_time},
+         {"duration", sum.duration},
+         {"samples", int64_t(sum.samples)},
+         {"frames", int64_t(sum.frames)},
+         {"first_frame", int64_t(sum.first_frame)},
+         {"last_frame", int64_t(sum.last_frame)},
+         {"missing_samples", int64_t(sum.missing_samples)},
+         {"frame_gaps", int64_t(sum.frame_gaps)},
+         {"dropped_frames", int64_t(sum.dropped_frames)},
+         {"sensors", std::move(sensors)},
+         {"events", std::move(events)},
+         {"segments", std::move(segments)}};
   if (rs.damage)
-    t.insert("damage",
-             toml::table{{"offset", int64_t(rs.damage->offset)}, {"reason", rs.damage->reason}});
+    t["damage"] = {{"offset", int64_t(rs.damage->offset)}, {"reason", rs.damage->reason}};
   return t;
 }
 
@@ -139,51 +141,55 @@ std::string joined(const std::vector<T>& v) {
   return s.str();
 }
 
-toml::table to_table(const std::string& path, const recognizer::DatabaseInfo& in) {
-  toml::table clips;
+json to_json(const std::string& path, const recognizer::DatabaseInfo& in) {
+  json clips = json::object();
   for (const auto& [label, by_obj] : in.clips_by_object) {
-    toml::table t;
-    for (const auto& [obj, n] : by_obj) t.insert(obj.empty() ? "(none)" : obj, int64_t(n));
-    clips.insert(label, std::move(t));
+    json t = json::object();
+    for (const auto& [obj, n] : by_obj) t[obj.empty() ? "(none)" : obj] = int64_t(n);
+    clips[label] = std::move(t);
   }
-  toml::table methods;
+  json methods = json::object();
   for (const auto& [name, m] : in.methods) {
-    toml::array versions, params;
+    json versions = json::array(), params = json::array();
     for (int v : m.versions) versions.push_back(int64_t(v));
     for (const auto& p : m.params) params.push_back(p);
-    toml::table t{{"clips", int64_t(m.clips)},
-                  {"keyframes", int64_t(m.keyframes)},
-                  {"min_keyframes", int64_t(m.min_keyframes)},
-                  {"max_keyframes", int64_t(m.max_keyframes)},
-                  {"frames", int64_t(m.frames)},
-                  {"seconds", m.seconds},
-                  {"versions", std::move(versions)},
-                  {"params", std::move(params)}};
-    if (m.feature_rate) t.insert("feature_rate", *m.feature_rate);
-    methods.insert(name, std::move(t));
+    json t{{"clips", int64_t(m.clips)},
+           {"keyframes", int64_t(m.keyframes)},
+           {"min_keyframes", int64_t(m.min_keyframes)},
+           {"max_keyframes", int64_t(m.max_keyframes)},
+           {"frames", int64_t(m.frames)},
+           {"seconds", m.seconds},
+           {"versions", std::move(versions)},
+           {"params", std::move(params)}};
+    if (m.feature_rate) t["feature_rate"] = *m.feature_rate;
+    methods[name] = std::move(t);
   }
   auto thr = [](const std::map<std::string, double>& m) {
-    toml::table t;
-    for (const auto& [l, v] : m) t.insert(l, v);
+    json t = json::object();
+    for (const auto& [l, v] : m) t[l] = v;
     return t;
   };
-  toml::table per_object;
-  for (const auto& [obj, m] : in.object_thresholds) per_object.insert(obj, thr(m));
-  toml::table meta;
-  for (const auto& [k, v] : in.meta) meta.insert(k, v);
-  return toml::table{{"path", path},
-                     {"type", "interaction database"},
-                     {"schema_version", int64_t(in.schema_version)},
-                     {"sessions_indexed", int64_t(in.sessions_indexed)},
-                     {"sessions_failed", int64_t(in.sessions_failed)},
-                     {"log_entries", int64_t(in.log_entries)},
-                     {"clip_count", int64_t(in.clip_count)},
-                     {"clips", std::move(clips)},
-                     {"methods", std::move(methods)},
-                     {"thresholds", thr(in.thresholds)},
-                     {"object_thresholds", std::move(per_object)},
-                     {"meta", std::move(meta)}};
+  json per_object = json::object();
+  for (const auto& [obj, m] : in.object_thresholds) per_object[obj] = thr(m);
+  json meta = json::object();
+  for (const auto& [k, v] : in.meta) meta[k] = v;
+  return json{{"path", path},
+              {"type", "interaction database"},
+              {"schema_version", int64_t(in.schema_version)},
+              {"sessions_indexed", int64_t(in.sessions_indexed)},
+              {"sessions_failed", int64_t(in.sessions_failed)},
+              {"log_entries", int64_t(in.log_entries)},
+              {"clip_count", int64_t(in.clip_count)},
+              {"clips", std::move(clips)},
+              {"methods", std::move(methods)},
+              {"thresholds", thr(in.thresholds)},
+              {"object_thresholds", std::move(per_object)},
+              {"meta", std::move(meta)}};
 }
+
+// Session metadata is whatever the recorder was given: bytes that are not UTF-8 print as U+FFFD
+// rather than fail the dump.
+std::string dumped(const json& j) { return j.dump(4, ' ', false, json::error_handler_t::replace); }
 
 void print_text(const std::string& path, const recognizer::DatabaseInfo& in) {
   std::printf("database   %s (SQLite, schema %d)\n", path.c_str(), in.schema_version);
@@ -319,7 +325,7 @@ void register_info(CLI::App& app) {
       auto in = db->info();
       if (!in.ok()) throw BisectorError(in.error());
       if (*json)
-        std::cout << toml::json_formatter{to_table(*file, *in)} << "\n";
+        std::cout << dumped(to_json(*file, *in)) << "\n";
       else
         print_text(*file, *in);
       return;
@@ -328,7 +334,7 @@ void register_info(CLI::App& app) {
     if (!rs.ok()) throw BisectorError(rs.error());
     const SessionSummary sum = replay::summarize(rs->session);
     if (*json) {
-      std::cout << toml::json_formatter{to_table(*rs, sum)} << "\n";
+      std::cout << dumped(to_json(*rs, sum)) << "\n";
     } else {
       print_text(*rs, sum);
     }

@@ -2,8 +2,8 @@
 #include "commands.h"
 
 #include <bisector/replay/session.h>
-#include <bisector/replay/synth_render.h>
 #include <bisector/result.h>
+#include <bisector/viz/session_render.h>
 
 #include <sstream>
 
@@ -34,7 +34,7 @@ void register_render(CLI::App& app) {
   cmd->callback([o] {
     auto rs = replay::read_session(o->session);
     if (!rs.ok()) throw BisectorError(rs.error());
-    replay::RenderOptions ro;
+    viz::RenderOptions ro;
     ro.frames = o->frames;
     ro.panel_px = o->size;
     ro.view_deg = o->view;
@@ -50,7 +50,7 @@ void register_render(CLI::App& app) {
         }
       }
     }
-    replay::render_session_png(rs->session, o->out, ro);
+    viz::render_session_png(rs->session, o->out, ro);
   });
 }
 

@@ -4,8 +4,9 @@
 
 #include <bisector/replay/synth.h>
 #include <bisector/replay/synth_objects.h>
-#include <bisector/replay/synth_render.h>
 #include <bisector/result.h>
+#include <bisector/viz/canvas.h>
+#include <bisector/viz/session_render.h>
 
 #include <chrono>
 #include <filesystem>
@@ -78,6 +79,8 @@ void register_synth(CLI::App& app) {
   cmd->callback([o] {
     namespace fs = std::filesystem;
     using namespace bisector::replay;
+    if (!o->preview.empty())
+      if (Status st = viz::drawing_available(); !st.ok()) throw BisectorError("--preview: " + st.error().message);
     if (!o->meshes.empty()) {
       for (const auto& p : synth::write_object_meshes(o->meshes)) std::cout << p << "\n";
       return;
@@ -98,9 +101,9 @@ void register_synth(CLI::App& app) {
         for (const auto& p : paths) {
           auto rs = read_session(p);
           if (!rs.ok()) throw BisectorError(rs.error());
-          RenderOptions ro;
+          viz::RenderOptions ro;
           ro.frames = 6;
-          render_session_png(rs->session, (fs::path(o->preview) / (fs::path(p).stem().string() + ".png")).string(), ro);
+          viz::render_session_png(rs->session, (fs::path(o->preview) / (fs::path(p).stem().string() + ".png")).string(), ro);
         }
       }
       return;
@@ -131,7 +134,7 @@ void register_synth(CLI::App& app) {
         auto rs = read_session((fs::path(o->out) / r.file).string());
         if (!rs.ok()) throw BisectorError(rs.error());
         const std::string png = (fs::path(o->preview) / (r.spec.id + ".png")).string();
-        render_session_png(rs->session, png, RenderOptions{});
+        viz::render_session_png(rs->session, png, viz::RenderOptions{});
         std::cout << png << "\n";
       }
     }

@@ -54,7 +54,10 @@ install(FILES ${PROJECT_BINARY_DIR}/bisectorConfig.cmake ${PROJECT_BINARY_DIR}/b
         DESTINATION ${BISECTOR_CMAKE_INSTALL_DIR} COMPONENT dev)
 
 # pkg-config: the libraries are static, so their dependencies are Requires (not .private).
-set(BISECTOR_PC_REQUIRES "eigen3 tomlplusplus spdlog zlib qhull_r assimp sqlite3 cairo libpq")
+set(BISECTOR_PC_REQUIRES "eigen3 tomlplusplus spdlog zlib qhull_r assimp sqlite3 libpq")
+if(BISECTOR_WITH_CAIRO)
+  string(APPEND BISECTOR_PC_REQUIRES " cairo")
+endif()
 if(BISECTOR_WITH_LIBUSB)
   string(APPEND BISECTOR_PC_REQUIRES " libusb-1.0")
 endif()
@@ -91,7 +94,10 @@ endif()
 set(CPACK_DEBIAN_RUNTIME_PACKAGE_SUGGESTS "python3-matplotlib")
 # The static libraries need their dependencies' development packages to link against.
 set(CPACK_DEBIAN_DEV_PACKAGE_DEPENDS
-    "bisector (= ${PROJECT_VERSION}), libeigen3-dev, libqhull-dev, libtomlplusplus-dev, libspdlog-dev, libboost-dev, nlohmann-json3-dev, libsqlite3-dev, libpq-dev, libassimp-dev, zlib1g-dev, libcairo2-dev, libusb-1.0-0-dev, pkg-config")
+    "bisector (= ${PROJECT_VERSION}), libeigen3-dev, libqhull-dev, libtomlplusplus-dev, libspdlog-dev, libboost-dev, nlohmann-json3-dev, libsqlite3-dev, libpq-dev, libassimp-dev, zlib1g-dev, libusb-1.0-0-dev, pkg-config")
+if(BISECTOR_WITH_CAIRO)
+  string(APPEND CPACK_DEBIAN_DEV_PACKAGE_DEPENDS ", libcairo2-dev")
+endif()
 set(CPACK_COMPONENT_RUNTIME_DESCRIPTION
     "the bisector command line, its data (configuration, object meshes, BVH maps), the Python module and the Polhemus udev rule")
 set(CPACK_COMPONENT_DEV_DESCRIPTION

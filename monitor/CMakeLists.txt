@@ -1,6 +1,5 @@
 # The monitor: message schema, the Beast HTTP/WebSocket server (server.cpp only includes
 # Beast), the live sink, the viewer's and review's back ends.
-find_package(nlohmann_json 3 REQUIRED)
 bisector_folder_library(monitor bisector::recognizer nlohmann_json::nlohmann_json)
 target_link_libraries(bisector_monitor PRIVATE Boost::headers spdlog::spdlog)
 # The page's assets in this build tree (web/CMakeLists.txt); an installed binary never reads them.

@@ -1,3 +1,3 @@
-bisector_folder_library(recognizer bisector::pipeline SQLite::SQLite3 PkgConfig::CAIRO)
+bisector_folder_library(recognizer bisector::pipeline bisector::replay SQLite::SQLite3)
 # libpq: included by sql_postgres.cpp only.
 target_link_libraries(bisector_recognizer PRIVATE PkgConfig::LIBPQ)

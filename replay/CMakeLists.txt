@@ -1,1 +1,1 @@
-bisector_folder_library(replay bisector::drivers ZLIB::ZLIB PkgConfig::CAIRO)
+bisector_folder_library(replay bisector::drivers ZLIB::ZLIB)

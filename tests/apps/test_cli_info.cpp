@@ -4,6 +4,7 @@
 
 #include <sqlite3.h>
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
@@ -115,6 +116,9 @@ TEST_CASE("bisector info describes an interaction database") {
   INFO(j.out);
   REQUIRE(j.code == 0);
   CHECK(j.out.front() == '{');
+  const nlohmann::json js = nlohmann::json::parse(j.out);
+  CHECK(js["type"] == "interaction database");
+  CHECK(js["clip_count"] == 5);
   auto db = Database::open_read_only(path);
   REQUIRE(db.ok());
   auto info = db->info();
@@ -149,6 +153,8 @@ TEST_CASE("bisector info describes an interaction database") {
     CHECK_THAT(j.out, Catch::Contains("\"keyframes\" : " + std::to_string(total)) ||
                           Catch::Contains("\"keyframes\": " + std::to_string(total)));
     REQUIRE(s.versions.size() == 1);
+    CHECK(js["methods"][m]["keyframes"] == total);
+    CHECK(js["methods"][m]["feature_rate"] == 5.0);
   }
   CHECK(info->thresholds == std::map<std::string, double>{{"pick_up", 0.0125}});
   CHECK(info->object_thresholds.at("large_bin").at("hold") == 0.5);

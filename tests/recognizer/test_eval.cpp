@@ -61,7 +61,7 @@ TEST_CASE("equal distances rank by clip order", "[eval]") {
   CHECK(r.map == Approx(0.75));
 }
 
-TEST_CASE("distance matrix, summary and plots", "[eval]") {
+TEST_CASE("distance matrix and summary", "[eval]") {
   const auto m = make_method("pos", PipelineConfig{});
   auto vec = [&](float v) { return std::vector<float>(m->dim(), v); };
   const std::vector<Sequence> clips = {Sequence::from({vec(0), vec(1)}),
@@ -82,11 +82,7 @@ TEST_CASE("distance matrix, summary and plots", "[eval]") {
   std::stringstream ss;
   ss << md.rdbuf();
   CHECK(ss.str().find("| pos | 3 | 1.000 |") != std::string::npos);
-  REQUIRE(write_pr_plot(dir + "/pr.png", {r, r}).ok());
-  REQUIRE(write_matrix_plot(dir + "/m.png", "pos", d, labels).ok());
-  for (const char* f : {"/pr.png", "/m.png", "/summary.json"})
-    CHECK(std::filesystem::file_size(dir + f) > 100);
-  CHECK_FALSE(write_pr_plot("/nonexistent-dir/x.png", {r}).ok());
+  CHECK(std::filesystem::file_size(dir + "/summary.json") > 100);
 }
 
 TEST_CASE("leave-one-subject-out: a query never sees its own subject", "[eval]") {

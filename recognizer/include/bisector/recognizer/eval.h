@@ -1,6 +1,7 @@
 // The paper's motion-retrieval evaluation (§5.4): leave-one-out retrieval over all labelled
 // clips, per class the averaged precision-recall curve and average precision, and the mean
-// over classes (mAP), per method; plus the summary files and the plots (Fig. 13, Fig. 14).
+// over classes (mAP), per method; plus the summary files (the plots of Fig. 13 and Fig. 14
+// are viz/plots.h's).
 #pragma once
 
 #include <bisector/recognizer/database.h>
@@ -88,11 +89,5 @@ DistanceMatrix distance_matrix(const FeatureMethod& method, const std::vector<Se
 /// Writes summary.md and summary.json into `dir`.
 Status write_eval_summary(const std::string& dir, const std::vector<MethodResult>& results,
                           const std::string& note);
-
-/// PNG of the PR curves, one panel per class, one line per method (paper Fig. 14).
-Status write_pr_plot(const std::string& png, const std::vector<MethodResult>& results);
-/// PNG of the distance matrix with clips sorted by class (paper Fig. 13); brighter = closer.
-Status write_matrix_plot(const std::string& png, const std::string& title, const DistanceMatrix& d,
-                         const std::vector<std::string>& labels);
 
 }  // namespace bisector::recognizer
