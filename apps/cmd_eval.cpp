@@ -27,6 +27,7 @@ struct EvalArgs {
   std::string queries;  // another database whose clips are the queries
   std::string group;    // leave-one-group-out: subject, session
   bool same_object = false;  // rank only clips of the query's object
+  bool no_plots = false;     // the summary alone (a bisector without Cairo cannot draw)
 };
 
 std::vector<recognizer::Sequence> sequences(const recognizer::FeatureMethod& method,
@@ -62,7 +63,9 @@ void print_result(const recognizer::MethodResult& res, double sep, int empty) {
 
 void run_eval(const EvalArgs& a) {
   // The plots are part of eval's output: say so before the distances take their time.
-  if (Status st = viz::drawing_available(); !st.ok()) throw BisectorError(st.error());
+  if (!a.no_plots)
+    if (Status st = viz::drawing_available(); !st.ok())
+      throw BisectorError(st.error().message + " (--no-plots writes the summary alone)");
   const PipelineConfig cfg = config_or_default(a.config);
   if (!a.queries.empty() && !a.group.empty())
     throw BisectorError("--queries and --group go separately: queries from another database are never "
@@ -138,14 +141,15 @@ void run_eval(const EvalArgs& a) {
     const double sep = ni && ne && intra > 0 ? (inter / ne) / (intra / ni) : 0.0;
     print_result(res, sep, empty);
     const std::string png = a.out + "/matrix-" + name + ".png";
-    if (auto st = viz::write_matrix_plot(
-            png, fmt::format("{} (mAP {:.3f})", name, res.map), d, labels);
-        !st.ok())
-      throw BisectorError(st.error());
+    const std::string title = fmt::format("{} (mAP {:.3f})", name, res.map);
+    if (!a.no_plots)
+      if (auto st = viz::write_matrix_plot(png, title, d, labels); !st.ok())
+        throw BisectorError(st.error());
     results.push_back(std::move(res));
   }
-  if (auto st = viz::write_pr_plot(a.out + "/pr.png", results); !st.ok())
-    throw BisectorError(st.error());
+  if (!a.no_plots)
+    if (auto st = viz::write_pr_plot(a.out + "/pr.png", results); !st.ok())
+      throw BisectorError(st.error());
   const std::string scope = a.same_object ? " Only clips of the query's object are ranked (--same-object)." : "";
   const std::string note =
       (!a.queries.empty()
@@ -157,7 +161,8 @@ void run_eval(const EvalArgs& a) {
       scope;
   if (auto st = recognizer::write_eval_summary(a.out, results, note); !st.ok())
     throw BisectorError(st.error());
-  std::printf("wrote %s/{summary.md,summary.json,pr.png,matrix-*.png}\n", a.out.c_str());
+  std::printf("wrote %s/{summary.md,summary.json%s}\n", a.out.c_str(),
+              a.no_plots ? "" : ",pr.png,matrix-*.png");
 }
 
 }  // namespace
@@ -186,6 +191,9 @@ void register_eval(CLI::App& app) {
   cmd->add_flag("--same-object", a->same_object,
                 "Rank only the clips of the query's object, as the live recognizer matches only the "
                 "templates of the rig's object (with --queries: the query's object in its database)");
+  cmd->add_flag("--no-plots", a->no_plots,
+                "Write summary.md and summary.json only, no PNG plots (a bisector built without "
+                "Cairo can do no more)");
   cmd->callback([a] { run_eval(*a); });
 }
 

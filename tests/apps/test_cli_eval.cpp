@@ -1,5 +1,7 @@
 // `bisector eval` through the real binary: leave-one-out, cross-domain (--queries) and the
 // object-conditioned ranking (--same-object) on a small synthetic database of two objects.
+#include <bisector/viz/canvas.h>
+
 #include <catch2/catch.hpp>
 
 #include <filesystem>
@@ -32,12 +34,16 @@ TEST_CASE("bisector eval: leave-one-out, --queries and --same-object") {
   INFO(r.out);
   REQUIRE(r.code == 0);
 
-  r = run("eval --db " + dir + "/all.db --out " + dir + "/loo");
+  // A bisector built without Cairo computes the same numbers without the plots.
+  const bool draws = bisector::viz::drawing_available().ok();
+  const std::string plots = draws ? "" : " --no-plots";
+  r = run("eval --db " + dir + "/all.db --out " + dir + "/loo" + plots);
   INFO(r.out);
   REQUIRE(r.code == 0);
+  CHECK(fs::exists(dir + "/loo/pr.png") == draws);
   const int loo_queries = queries_of(r.out);
   CHECK(loo_queries > 10);
-  r = run("eval --db " + dir + "/all.db --out " + dir + "/loo-same --same-object");
+  r = run("eval --db " + dir + "/all.db --out " + dir + "/loo-same --same-object" + plots);
   INFO(r.out);
   REQUIRE(r.code == 0);
   // A query with no clip of its class and object left is not a query: never more of them.
@@ -48,7 +54,8 @@ TEST_CASE("bisector eval: leave-one-out, --queries and --same-object") {
   // Cross-domain against itself: every query finds itself first (distance 0), so top-1 is
   // every query, with or without --same-object (its own object).
   for (const std::string flag : {"", " --same-object"}) {
-    r = run("eval --db " + dir + "/all.db --queries " + dir + "/all.db --out " + dir + "/cross" + flag);
+    r = run("eval --db " + dir + "/all.db --queries " + dir + "/all.db --out " + dir + "/cross" +
+            flag + plots);
     INFO(r.out);
     REQUIRE(r.code == 0);
     std::smatch m;
@@ -56,4 +63,9 @@ TEST_CASE("bisector eval: leave-one-out, --queries and --same-object") {
     CHECK(m[1] == m[2]);
   }
   CHECK_THAT(run("eval --help").out, Catch::Contains("--same-object"));
+  if (!draws) {
+    r = run("eval --db " + dir + "/all.db --out " + dir + "/noplots");
+    CHECK(r.code == 1);
+    CHECK_THAT(r.out, Catch::Contains("BISECTOR_WITH_CAIRO=OFF") && Catch::Contains("--no-plots"));
+  }
 }

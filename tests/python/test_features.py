@@ -30,7 +30,9 @@ def one_frame(dataset, tmp_path_factory):
     n = len(frames) // 2
     out = tmp_path_factory.mktemp("ibs")
     from conftest import run_cli
-    run_cli("ibs", f"{session}:{n}", "--out", out, "--level", 3)
+    # The PLY and JSON alone: they are what is compared, and a bisector built without Cairo
+    # (BISECTOR_WITH_CAIRO=OFF) writes them only with --no-png.
+    run_cli("ibs", f"{session}:{n}", "--out", out, "--level", 3, "--no-png")
     return frames[n], out
 
 
