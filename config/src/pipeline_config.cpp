@@ -2,7 +2,7 @@
 #include <bisector/pipeline_config.h>
 #include <bisector/rig.h>
 
-#include "toml_util.h"
+#include <bisector/toml_util.h>
 
 #include <fstream>
 #include <functional>

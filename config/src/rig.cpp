@@ -1,7 +1,7 @@
 // Loading, validating and writing rig configurations (TOML, toml++).
 #include <bisector/rig.h>
 
-#include "toml_util.h"
+#include <bisector/toml_util.h>
 
 #include <cmath>
 #include <cstdlib>

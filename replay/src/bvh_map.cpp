@@ -1,7 +1,8 @@
-// BVH mapping tables: the built-in CMU conventions and the TOML loader (toml++) for --map.
+// BVH mapping tables: the built-in CMU conventions and the TOML loader for --map (through
+// the config module's TOML adapter, bisector/toml_util.h).
 #include <bisector/replay/bvh_import.h>
 
-#include <toml++/toml.h>
+#include <bisector/toml_util.h>
 
 #include <fstream>
 #include <sstream>
@@ -79,11 +80,10 @@ std::vector<BvhMapping> make_builtins() {
   return maps;
 }
 
+// The adapter's key error, returned rather than thrown.
 Error key_error(const std::string& source, const std::string& key, const std::string& what,
                 const toml::node* n) {
-  Error e{"key '" + key + "': " + what, source, {}, {}};
-  if (n && n->source().begin.line > 0) e.line = n->source().begin.line;
-  return e;
+  return config_detail::key_error(source, key, what, n).error();
 }
 
 }  // namespace
@@ -114,9 +114,7 @@ Result<BvhMapping> parse_bvh_map(const std::string& toml_text, const std::string
   try {
     tbl = toml::parse(toml_text, source);
   } catch (const toml::parse_error& e) {
-    Error err{std::string(e.description()), source, {}, {}};
-    if (e.source().begin.line > 0) err.line = e.source().begin.line;
-    return err;
+    return config_detail::parse_error(e, source);
   }
   BvhMapping m;
   m.source = source;

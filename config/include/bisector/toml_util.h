@@ -1,4 +1,6 @@
-// Small helpers shared by the TOML loaders: typed lookups whose errors name file and key.
+// The TOML adapter of the loaders (rig, pipeline configuration, BVH mapping tables): toml++
+// behind typed lookups whose errors name file, key and line. The one header that includes
+// toml++; bisector's own loaders include this, not toml++.
 #pragma once
 
 #include <bisector/result.h>
