@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(bisector VERSION 0.1.0 LANGUAGES C CXX)
 
 # bisector: live human-object interaction recognition with the Interaction Bisector Surface.
-# One library target per folder (config, drivers, replay, pipeline, synth, recognizer, viz, monitor), the
+# One library target per folder (core, drivers, replay, pipeline, synth, recognizer, viz, monitor), the
 # `bisector` binary in apps/, Catch2 tests in tests/, benchmarks in bench/, fuzzers in fuzz/.
 
 set(CMAKE_CXX_STANDARD 20)
@@ -51,7 +51,7 @@ include(BisectorTargets)
 # Where the bundled configuration (rig, pipeline, object meshes) lives, for defaults.
 set(BISECTOR_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
 
-add_subdirectory(config)
+add_subdirectory(core)
 add_subdirectory(drivers)
 add_subdirectory(replay)
 add_subdirectory(pipeline)

@@ -4,7 +4,7 @@
 #   P/share/bisector/{pipeline,rig,objects,bvh}   its data (found relative to the binary)
 #   P/share/bisector/udev/70-polhemus.rules       USB access to the Polhemus units (not enabled)
 #   P/lib/libbisector_*.a, P/include/bisector/    the libraries and their public headers
-#   P/lib/cmake/bisector/                  find_package(bisector CONFIG): bisector::config, ...
+#   P/lib/cmake/bisector/                  find_package(bisector CONFIG): bisector::core, ...
 #   P/lib/pkgconfig/bisector.pc            pkg-config --cflags --libs --static bisector
 #   P/lib/python3.11/dist-packages/bisector*.so   the Python module (BISECTOR_PYTHON)
 #
@@ -41,7 +41,7 @@ foreach(lib ${bisector_libs})
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${folder}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
           COMPONENT dev FILES_MATCHING PATTERN "*.h")
 endforeach()
-install(FILES ${PROJECT_BINARY_DIR}/config/include/bisector/version.h
+install(FILES ${PROJECT_BINARY_DIR}/core/include/bisector/version.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/bisector COMPONENT dev)
 install(EXPORT bisectorTargets NAMESPACE bisector:: DESTINATION ${BISECTOR_CMAKE_INSTALL_DIR}
         COMPONENT dev)

@@ -1,4 +1,4 @@
-bisector_folder_library(drivers bisector::config Boost::headers)
+bisector_folder_library(drivers bisector::core Boost::headers)
 if(BISECTOR_WITH_LIBUSB)
   target_link_libraries(bisector_drivers PUBLIC PkgConfig::LIBUSB)
   target_compile_definitions(bisector_drivers PUBLIC BISECTOR_WITH_LIBUSB=1)

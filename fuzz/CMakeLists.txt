@@ -1,13 +1,13 @@
 # Each fuzz/fuzz_*.cpp is a libFuzzer target (configure with CXX=clang++ -DBISECTOR_FUZZ=ON).
 #
 # The parsers under test are compiled once more into a library of their own: these files
-# only, not the whole config/drivers/replay libraries (transports, BVH retargeting, the
+# only, not the whole core/drivers/replay libraries (transports, BVH retargeting, the
 # session writer...), which keeps the clang build (ASan, UBSan, coverage on every file) to a
 # few minutes in CI. A parser that comes to need another file fails to link here: add it.
 set(parser_srcs
-    config/src/data_dir.cpp
-    config/src/rig.cpp
-    config/src/sample.cpp
+    core/src/data_dir.cpp
+    core/src/rig.cpp
+    core/src/sample.cpp
     drivers/src/source.cpp
     drivers/src/clock_filter.cpp
     drivers/src/canhub/candump.cpp

@@ -25,7 +25,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LIBRARIES = ["core", "drivers", "replay", "pipeline", "synth", "recognizer", "viz", "monitor"]
 PROGRAMS = ["apps", "python", "bench", "fuzz"]
 # The folder a module's code lives in, where it differs from its name.
-FOLDER = {"core": "config"}
+FOLDER = {}
 SOURCE_EXT = (".h", ".hpp", ".cpp", ".cc")
 INCLUDE = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]', re.M)
 
@@ -42,7 +42,7 @@ ADAPTERS = {
     "cairo": ["viz/src/canvas_cairo.cpp"],
     "boost/beast": ["monitor/src/server.cpp"],
     "boost/asio": ["drivers/src/transport/*", "recognizer/src/online_*", "monitor/src/server.cpp"],
-    "toml++/": ["config/include/bisector/toml_util.h"],
+    "toml++/": ["core/include/bisector/toml_util.h"],
     "nlohmann/": ["monitor/*", "viz/*", "apps/*"],
     "pybind11/": ["python/*"],
     "CLI/": ["apps/*"],
@@ -136,7 +136,12 @@ def adapter_violations(libs):
     return bad
 
 
+# Checked, but left out of the picture (they use everything, and would hide the layers).
+UNDRAWN = {"bench", "fuzz"}
+
+
 def dot(edges, libs):
+    edges = {a: ts for a, ts in edges.items() if a not in UNDRAWN}
     out = ["digraph bisector {", '  rankdir=BT; node [shape=box, style="rounded,filled", fontname="Helvetica"];',
            '  edge [color="#555555"];']
     present = {m for m, _ in module_dirs()}
@@ -145,7 +150,7 @@ def dot(edges, libs):
             label = m if m not in FOLDER else f"{m}\\n({FOLDER[m]}/)"
             out.append(f'  "{m}" [label="{label}", fillcolor="#dde8f5"];')
     for m in PROGRAMS:
-        if m in present:
+        if m in present and m not in UNDRAWN:
             out.append(f'  "{m}" [fillcolor="#f3e6cc"];')
     # Third-party libraries under the module that adapts them.
     for lib, files in sorted(libs.items()):
