@@ -24,7 +24,7 @@ set(parser_srcs
     monitor/src/protocol.cpp)
 list(TRANSFORM parser_srcs PREPEND ${PROJECT_SOURCE_DIR}/)
 add_library(bisector_fuzz_parsers STATIC ${parser_srcs})
-foreach(dir config drivers replay monitor)
+foreach(dir core drivers replay monitor)
   target_include_directories(bisector_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/${dir}/include
                                                    PRIVATE ${PROJECT_SOURCE_DIR}/${dir}/src)
 endforeach()
