@@ -3,7 +3,9 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 add_library(bisector_catch_main OBJECT catch_main.cpp)
-target_link_libraries(bisector_catch_main PUBLIC Catch2::Catch2)
+target_link_libraries(bisector_catch_main PUBLIC Catch2::Catch2 PRIVATE bisector_options)
+# Each test process's scratch directory lives under this one (tests/test_tmp.h).
+target_compile_definitions(bisector_catch_main PRIVATE BISECTOR_TEST_TMP_BASE="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 
 # Whole-dataset checks: run in the normal build, left out of the sanitizer pass (-LE slow).
 set(BISECTOR_SLOW_TESTS test_synth test_continuous_replay)
@@ -17,8 +19,8 @@ function(bisector_add_test src)
   target_link_libraries(${tgt} PRIVATE bisector::recognizer bisector::synth Catch2::Catch2 bisector_options)
   target_compile_definitions(${tgt} PRIVATE
     BISECTOR_SHARED_DATA="${BISECTOR_SHARED_DATA}"
-    BISECTOR_BINARY="$<TARGET_FILE:bisector>"
-    BISECTOR_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+    BISECTOR_BINARY="$<TARGET_FILE:bisector>")
+  target_include_directories(${tgt} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${tgt} bisector)
   # One label per test: catch_discover_tests splits a list value into separate property
   # arguments (so "replay;slow" set only "replay", and the sanitizer pass ran the slow tests).

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include "test_tmp.h"
 
 namespace bisector::test {
 

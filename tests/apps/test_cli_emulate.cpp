@@ -19,6 +19,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include "test_tmp.h"
 
 extern char** environ;
 

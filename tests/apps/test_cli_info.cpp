@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "cli_run.h"
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::recognizer;

@@ -14,6 +14,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include "test_tmp.h"
 
 namespace bisector::drivers::test {
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::drivers;

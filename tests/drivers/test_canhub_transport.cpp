@@ -23,6 +23,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::drivers;

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include <filesystem>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::drivers;

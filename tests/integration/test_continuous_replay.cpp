@@ -17,6 +17,7 @@
 
 #include <filesystem>
 #include <sstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include "test_tmp.h"
 
 using namespace bisector;
 namespace fs = std::filesystem;

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <limits>
 #include <thread>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::monitor;

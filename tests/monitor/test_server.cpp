@@ -9,6 +9,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::monitor;

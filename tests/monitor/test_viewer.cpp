@@ -17,6 +17,7 @@
 #include <memory>
 
 #include "../recognizer/db_test_support.h"
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::monitor;

@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <vector>
+#include "test_tmp.h"
 
 namespace bisector::test {
 

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "db_test_support.h"
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::recognizer;

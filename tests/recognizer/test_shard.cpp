@@ -12,6 +12,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::recognizer;

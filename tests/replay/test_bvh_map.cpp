@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::replay;

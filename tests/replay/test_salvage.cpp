@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::replay;

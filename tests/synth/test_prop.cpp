@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::replay;

@@ -16,6 +16,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::replay;

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::viz;

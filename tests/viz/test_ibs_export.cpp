@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::pipeline;

@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include "test_tmp.h"
 
 using namespace bisector;
 using namespace bisector::recognizer;

@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include "test_tmp.h"
 
 using namespace bisector;
 
