@@ -1,5 +1,4 @@
-# One test executable per tests/<folder>/test_*.cpp, each registered with ctest through
-# catch_discover_tests. A folder may add an extra.cmake for special link needs.
+# The tests: one executable per module folder (below), each TEST_CASE its own ctest test.
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 add_library(bisector_catch_main OBJECT catch_main.cpp)
@@ -7,15 +6,14 @@ target_link_libraries(bisector_catch_main PUBLIC Catch2::Catch2 PRIVATE bisector
 # Each test process's scratch directory lives under this one (tests/test_tmp.h).
 target_compile_definitions(bisector_catch_main PRIVATE BISECTOR_TEST_TMP_BASE="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 
-# Whole-dataset checks: run in the normal build, left out of the sanitizer pass (-LE slow).
+# Whole-dataset checks: built as their folder's second executable, labelled slow, run in the
+# normal build and left out of the sanitizer pass (-LE slow).
 set(BISECTOR_SLOW_TESTS test_synth test_continuous_replay)
 set(BISECTOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
-function(bisector_add_test src)
-  get_filename_component(dir ${src} DIRECTORY)
-  get_filename_component(folder ${dir} NAME)
-  get_filename_component(base ${src} NAME_WE)
-  set(tgt ${folder}_${base})
-  add_executable(${tgt} ${src} $<TARGET_OBJECTS:bisector_catch_main>)
+# bisector_add_tests(TARGET LABEL FOLDER SOURCES...): one executable, each of its TEST_CASEs
+# registered with ctest as FOLDER/<name> and run as its own process.
+function(bisector_add_tests tgt label folder)
+  add_executable(${tgt} ${ARGN} $<TARGET_OBJECTS:bisector_catch_main>)
   target_link_libraries(${tgt} PRIVATE bisector::recognizer bisector::synth Catch2::Catch2 bisector_options)
   target_compile_definitions(${tgt} PRIVATE
     BISECTOR_SHARED_DATA="${BISECTOR_SHARED_DATA}"
@@ -24,19 +22,30 @@ function(bisector_add_test src)
   add_dependencies(${tgt} bisector)
   # One label per test: catch_discover_tests splits a list value into separate property
   # arguments (so "replay;slow" set only "replay", and the sanitizer pass ran the slow tests).
-  set(labels ${folder})
-  if(base IN_LIST BISECTOR_SLOW_TESTS)
-    set(labels slow)
-  endif()
-  catch_discover_tests(${tgt} TEST_PREFIX "${folder}/" PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
-  set(BISECTOR_LAST_TEST ${tgt} PARENT_SCOPE)
+  catch_discover_tests(${tgt} TEST_PREFIX "${folder}/" PROPERTIES LABELS "${label}" DISCOVERY_TIMEOUT 60)
 endfunction()
+# One test executable per module folder, tests/<folder>/test_*.cpp (FOLDER_tests), and
+# FOLDER_slow_tests for its whole-dataset checks. A folder may add an extra.cmake for its
+# special link needs.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 foreach(folder core drivers replay pipeline synth recognizer viz monitor apps integration)
   file(GLOB tsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  set(fast)
+  set(slow)
   foreach(t ${tsrcs})
-    bisector_add_test(${t})
+    get_filename_component(base ${t} NAME_WE)
+    if(base IN_LIST BISECTOR_SLOW_TESTS)
+      list(APPEND slow ${t})
+    else()
+      list(APPEND fast ${t})
+    endif()
   endforeach()
+  if(fast)
+    bisector_add_tests(${folder}_tests ${folder} ${folder} ${fast})
+  endif()
+  if(slow)
+    bisector_add_tests(${folder}_slow_tests slow ${folder} ${slow})
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/extra.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${folder}/extra.cmake)
   endif()

@@ -41,5 +41,5 @@ TEST_CASE("this test binary, inside the build tree, finds the source tree's data
   if (std::getenv("BISECTOR_DATA_DIR") || std::getenv("BISECTOR_CONFIG_DIR")) return;
   const DataDir d = find_data_dir();
   CHECK(d.origin == "build tree");
-  CHECK(self_binary_path().find("apps_test_cli_version") != std::string::npos);
+  CHECK(self_binary_path().find("apps_tests") != std::string::npos);
 }
