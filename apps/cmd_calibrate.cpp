@@ -2,7 +2,7 @@
 // with every body sensor's offset to its bone (and, optionally, the limb lengths implied);
 // with --object-pose, also each object sensor's offset to the object resting at that pose.
 #include <bisector/drivers/calibration.h>
-#include <bisector/replay/sources.h>
+#include <bisector/live/sources.h>
 
 #include <cmath>
 #include <cstdio>
@@ -71,7 +71,7 @@ void register_calibrate(CLI::App& app) {
       ->needs(object_pose);
   c->add_option("-o,--output", o->out, "Rig file (TOML) to write")->required();
   c->callback([o] {
-    auto src = replay::open_source(o->source);
+    auto src = live::open_source(o->source);
     if (!src.ok()) throw BisectorError(src.error());
     drivers::Source& s = **src;
     RigConfig rig;

@@ -5,8 +5,8 @@
 
 #include <bisector/monitor/live_monitor.h>
 
-#include <bisector/recognizer/online_run.h>
-#include <bisector/recognizer/online_sinks.h>
+#include <bisector/live/run.h>
+#include <bisector/live/sinks.h>
 #include <bisector/synth/generator.h>
 
 #include <fmt/format.h>
@@ -113,7 +113,7 @@ int demo(const DemoArgs& a) {
 
   std::cout << "== 4. live pipeline: replaying " << (a.fast ? "as fast as possible" : "in real time")
             << " (features at " << a.feature_rate << " Hz)\n" << std::flush;
-  recognizer::OnlineRunOptions o;
+  live::OnlineRunOptions o;
   o.source = "replay:" + session + "?factor=" + (a.fast ? "0" : "1");
   o.db_path = db.string();
   o.cfg = default_pipeline_config();
@@ -123,7 +123,7 @@ int demo(const DemoArgs& a) {
     mon = monitor::start_live_monitor(a.monitor, a.monitor_token_file, o.source, {}, o.cfg, "demo");
     o.sinks.push_back(mon.get());
   }
-  auto r = recognizer::run_online(o);
+  auto r = live::run_online(o);
 
   std::cout << "\n== 5. recognised vs true segments\n";
   auto s = recognizer::score_events(r.events, r.truth);
@@ -148,7 +148,7 @@ int demo(const DemoArgs& a) {
                                r.events[e].end_time);
   std::cout << fmt::format("\nprecision {:.2f}  recall {:.2f}  F1 {:.2f}  median latency {:.2f} s  ({} templates, thresholds {})\n",
                            s.precision, s.recall, s.f1, s.median_latency, r.templates, r.threshold_origin);
-  std::cout << recognizer::counters_text(r.counters) << "\n";
+  std::cout << live::counters_text(r.counters) << "\n";
   std::cout << fmt::format("the interaction log is in {} (bisector db list-log --db '{}')\n", db.string(), db.string());
   std::cout << fmt::format("demo took {:.0f} s\n",
                            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

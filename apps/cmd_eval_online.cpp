@@ -2,9 +2,9 @@
 #include "cli_common.h"
 #include "commands.h"
 
-#include <bisector/recognizer/online_run.h>
+#include <bisector/live/run.h>
 #include <bisector/recognizer/online_setup.h>
-#include <bisector/recognizer/online_sinks.h>
+#include <bisector/live/sinks.h>
 #include <bisector/replay/session.h>
 
 #include <fmt/format.h>
@@ -200,7 +200,7 @@ void register_eval_online(CLI::App& app) {
     double stream = 0, wall = 0;
     std::vector<Replayed> kept;
     for (size_t i = 0; i < files.size(); ++i) {
-      recognizer::OnlineRunOptions o;
+      live::OnlineRunOptions o;
       o.source = "replay:" + files[i] + "?factor=0";
       o.db_path = a->db;
       o.cfg = cfg;
@@ -209,7 +209,7 @@ void register_eval_online(CLI::App& app) {
       o.object = a->object;
       o.keep_features = !a->sweep.empty() || a->explain || a->calibrate_by_subject;
       o.handle_signals = false;
-      auto r = recognizer::run_online(o);
+      auto r = live::run_online(o);
       if (o.keep_features)
         kept.push_back({files[i], session_subject(files[i]), std::move(r.features), r.truth, r.object});
       auto s = recognizer::score_events(r.events, r.truth);
@@ -233,9 +233,9 @@ void register_eval_online(CLI::App& app) {
       }
       if (events) {
         for (const auto& e : r.events)
-          events << "{\"session\":\"" << files[i] << "\",\"event\":" << recognizer::event_json(e) << "}\n";
+          events << "{\"session\":\"" << files[i] << "\",\"event\":" << live::event_json(e) << "}\n";
         for (const auto& p : r.provisional)
-          events << "{\"session\":\"" << files[i] << "\",\"event\":" << recognizer::provisional_json(p) << "}\n";
+          events << "{\"session\":\"" << files[i] << "\",\"event\":" << live::provisional_json(p) << "}\n";
       }
     }
     total.finalise();

@@ -3,9 +3,9 @@
 #include "commands.h"
 
 #include <bisector/monitor/live_monitor.h>
-#include <bisector/recognizer/online_run.h>
-#include <bisector/recognizer/online_sinks.h>
-#include <bisector/replay/sources.h>
+#include <bisector/live/run.h>
+#include <bisector/live/sinks.h>
+#include <bisector/live/sources.h>
 
 #include <fmt/format.h>
 
@@ -41,7 +41,7 @@ volatile std::sig_atomic_t g_stop = 0;
 /// --print: check a stream without the pipeline: a line per second with each sensor's rate,
 /// status and position, and the source's events as they come.
 int print_stream(const LiveArgs& a) {
-  auto src = replay::open_source(a.source);
+  auto src = live::open_source(a.source);
   if (!src) throw BisectorError(src.error());
   std::signal(SIGINT, [](int) { g_stop = 1; });
   std::cout << "streaming " << (*src)->describe() << " (Ctrl-C to stop)\n";
@@ -91,7 +91,7 @@ void register_live(CLI::App& app) {
       "every clip of the database. Events are printed, optionally written as JSON lines, and\n"
       "logged into the database's interaction log (review with `bisector db list-log`).\n"
       "Live sources drop frames (counted) when features fall behind; replay never drops.");
-  cmd->add_option("--source", a->source, "Source spec:\n" + replay::source_usage())->required();
+  cmd->add_option("--source", a->source, "Source spec:\n" + live::source_usage())->required();
   cmd->add_option("--db", a->db,
                   "Interaction database (from `bisector index`): a file (SQLite), or a PostgreSQL\n"
                   "server as postgresql://USER@HOST[:PORT]/DBNAME[?sslmode=require] (password from\n"
@@ -124,7 +124,7 @@ void register_live(CLI::App& app) {
       print_stream(*a);
       return;
     }
-    recognizer::OnlineRunOptions o;
+    live::OnlineRunOptions o;
     o.source = a->source;
     o.db_path = a->db;
     o.rig_path = a->rig;
@@ -143,9 +143,9 @@ void register_live(CLI::App& app) {
       mon = monitor::start_live_monitor(a->monitor, a->monitor_token_file, a->source, a->rig, o.cfg, "live");
       o.sinks.push_back(mon.get());
     }
-    auto r = recognizer::run_online(o);
+    auto r = live::run_online(o);
     std::FILE* out = a->json == "-" ? stderr : stdout;
-    std::fprintf(out, "\n%s\n", recognizer::counters_text(r.counters).c_str());
+    std::fprintf(out, "\n%s\n", live::counters_text(r.counters).c_str());
     if (!r.truth.empty()) {
       auto s = recognizer::score_events(r.events, r.truth);
       std::fprintf(out, "against the session's %zu annotated segments: precision %.2f recall %.2f F1 %.2f, median latency %.2f s\n",

@@ -4,7 +4,7 @@
 // source, --candump also keeps every raw frame in a log that canplayer accepts.
 #include <bisector/drivers/open.h>
 #include <bisector/replay/session.h>
-#include <bisector/replay/sources.h>
+#include <bisector/live/sources.h>
 
 #include <spdlog/spdlog.h>
 
@@ -65,7 +65,7 @@ void run_record(const RecordArgs& a) {
     if (!with_log.ok()) throw BisectorError(with_log.error());
     spec = *with_log;
   }
-  auto opened = replay::open_source(spec);
+  auto opened = live::open_source(spec);
   if (!opened.ok()) throw BisectorError(opened.error());
   std::unique_ptr<drivers::Source> src = std::move(opened.value());
 
@@ -148,7 +148,7 @@ void register_record(CLI::App& app) {
       "in, or Ctrl-C (the file is always closed cleanly; a crash loses at most the last "
       "0.1 s)");
   cmd->add_option("--source", a->source,
-                  "Where the samples come from. Known kinds:\n" + replay::source_usage())
+                  "Where the samples come from. Known kinds:\n" + live::source_usage())
       ->required();
   cmd->add_option("-o,--output", a->output, "The session file to create (overwritten)")->required();
   cmd->add_option("--seconds", a->seconds,

@@ -3,7 +3,7 @@ file(GLOB bsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(b ${bsrcs})
   get_filename_component(base ${b} NAME_WE)
   add_executable(${base} ${b})
-  target_link_libraries(${base} PRIVATE bisector::recognizer bisector::synth benchmark::benchmark
+  target_link_libraries(${base} PRIVATE bisector::live bisector::synth benchmark::benchmark
                         bisector_options)
   target_compile_definitions(${base} PRIVATE BISECTOR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
 endforeach()

@@ -21,7 +21,7 @@
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/indexer.h>
 #include <bisector/recognizer/online_eval.h>
-#include <bisector/recognizer/online_run.h>
+#include <bisector/live/run.h>
 #include <bisector/replay/session.h>
 #include <bisector/synth/generator.h>
 
@@ -38,6 +38,7 @@
 
 using namespace bisector;
 using namespace bisector::recognizer;
+using namespace bisector::live;
 namespace fs = std::filesystem;
 
 namespace {

@@ -22,7 +22,7 @@ from collections import defaultdict
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Libraries (modules) in their layer order, bottom first, then the programs on top.
-LIBRARIES = ["core", "drivers", "replay", "pipeline", "synth", "recognizer", "viz", "monitor"]
+LIBRARIES = ["core", "drivers", "replay", "pipeline", "synth", "recognizer", "live", "viz", "monitor"]
 PROGRAMS = ["apps", "python", "bench", "fuzz"]
 # The folder a module's code lives in, where it differs from its name.
 FOLDER = {}
@@ -41,7 +41,7 @@ ADAPTERS = {
     "nanoflann": ["pipeline/src/point_tree.h"],
     "cairo": ["viz/src/canvas_cairo.cpp"],
     "boost/beast": ["monitor/src/server.cpp"],
-    "boost/asio": ["drivers/src/transport/*", "recognizer/src/online_*", "monitor/src/server.cpp"],
+    "boost/asio": ["drivers/src/transport/*", "live/src/*", "monitor/src/server.cpp"],
     "toml++/": ["core/include/bisector/toml_util.h"],
     "nlohmann/": ["monitor/*", "viz/*", "apps/*"],
     "pybind11/": ["python/*"],

@@ -14,7 +14,7 @@ set(BISECTOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
 # registered with ctest as FOLDER/<name> and run as its own process.
 function(bisector_add_tests tgt label folder)
   add_executable(${tgt} ${ARGN} $<TARGET_OBJECTS:bisector_catch_main>)
-  target_link_libraries(${tgt} PRIVATE bisector::recognizer bisector::synth Catch2::Catch2 bisector_options)
+  target_link_libraries(${tgt} PRIVATE bisector::live bisector::synth Catch2::Catch2 bisector_options)
   target_compile_definitions(${tgt} PRIVATE
     BISECTOR_SHARED_DATA="${BISECTOR_SHARED_DATA}"
     BISECTOR_BINARY="$<TARGET_FILE:bisector>")
@@ -28,7 +28,7 @@ endfunction()
 # FOLDER_slow_tests for its whole-dataset checks. A folder may add an extra.cmake for its
 # special link needs.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
-foreach(folder core drivers replay pipeline synth recognizer viz monitor apps integration)
+foreach(folder core drivers replay pipeline synth recognizer live viz monitor apps integration)
   file(GLOB tsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
   set(fast)
   set(slow)

@@ -23,11 +23,11 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-json latency_json(const recognizer::LatencySummary& l) {
+json latency_json(const live::LatencySummary& l) {
   return {{"count", l.count}, {"p50_ms", l.p50_ms}, {"p99_ms", l.p99_ms}, {"max_ms", l.max_ms}};
 }
 
-json counters_json(const recognizer::LiveCounters& c) {
+json counters_json(const live::LiveCounters& c) {
   return {{"samples", c.samples},
           {"frames", c.frames},
           {"invalid_frames", c.invalid_frames},
@@ -69,7 +69,7 @@ struct LiveMonitor::Impl {
   std::atomic<int> level{1};
   std::thread ibs_thread;
 
-  recognizer::LiveCounters last_counters;
+  live::LiveCounters last_counters;
   uint64_t last_frames = 0;
   std::optional<Clock::time_point> last_tick;
 
@@ -175,7 +175,7 @@ void LiveMonitor::on_provisional(const recognizer::ProvisionalLabel& p) {
   m.server->publish(text_message(json{{"type", "provisional"}, {"t", p.time}, {"label", p.label}, {"score", p.score}}.dump()));
 }
 
-void LiveMonitor::on_tick(const recognizer::Tick& t) {
+void LiveMonitor::on_tick(const live::Tick& t) {
   Impl& m = *impl_;
   // Each class's best alignment ending now; no alignment yet: null score and distance.
   auto finite = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
@@ -215,7 +215,7 @@ void LiveMonitor::on_tick(const recognizer::Tick& t) {
                                      .dump()));
 }
 
-void LiveMonitor::close(const recognizer::LiveCounters& c) {
+void LiveMonitor::close(const live::LiveCounters& c) {
   impl_->server->publish(text_message(json{{"type", "end"}, {"counters", counters_json(c)}}.dump()));
 }
 

@@ -6,7 +6,7 @@
 #include <bisector/pipeline/feature.h>
 #include <bisector/pipeline/frame_assembly.h>
 #include <bisector/recognizer/database.h>
-#include <bisector/recognizer/online_run.h>
+#include <bisector/live/run.h>
 #include <bisector/replay/session.h>
 
 #include <nlohmann/json.hpp>
@@ -145,7 +145,7 @@ struct Viewer::Impl {
   std::thread recognizer;
   std::optional<Outgoing> mesh;
   Server* server = nullptr;
-  recognizer::OnlinePipeline* running = nullptr;  // under mu: the recognizer's run, to stop it
+  live::OnlinePipeline* running = nullptr;  // under mu: the recognizer's run, to stop it
   bool stopping = false;
 
   json hello() {
@@ -176,19 +176,19 @@ struct Viewer::Impl {
   void recognise() {
     json out = json::array();
     try {
-      recognizer::OnlineRunOptions o;
+      live::OnlineRunOptions o;
       o.source = "replay:" + opts.session + "?factor=0";
       o.db_path = opts.db;
       o.cfg = opts.cfg;
       o.console = false;
       o.log_to_db = false;
       o.handle_signals = false;
-      o.on_start = [this](recognizer::OnlinePipeline& p) {
+      o.on_start = [this](live::OnlinePipeline& p) {
         std::lock_guard lock(mu);
         running = &p;
         if (stopping) p.stop();
       };
-      const auto r = recognizer::run_online(o);
+      const auto r = live::run_online(o);
       {
         std::lock_guard lock(mu);
         running = nullptr;

@@ -1,7 +1,7 @@
-// bisector.live(): the live pipeline (recognizer/online_run.h) on a thread of its own, its
+// bisector.live(): the live pipeline (live/run.h) on a thread of its own, its
 // events handed to Python through a bounded queue. The pipeline never touches Python; the
 // iterator waits for events with the GIL released, so other Python threads run meanwhile.
-#include <bisector/recognizer/online_run.h>
+#include <bisector/live/run.h>
 
 #include <condition_variable>
 #include <deque>
@@ -32,7 +32,7 @@ py::dict event_dict(const recognizer::InteractionEvent& e) {
   return d;
 }
 
-py::dict counters_dict(const recognizer::LiveCounters& c) {
+py::dict counters_dict(const live::LiveCounters& c) {
   py::dict d;
   d["samples"] = c.samples, d["frames"] = c.frames, d["invalid_frames"] = c.invalid_frames;
   d["rejected_poses"] = c.rejected_poses, d["held_poses"] = c.held_poses,
@@ -44,22 +44,22 @@ py::dict counters_dict(const recognizer::LiveCounters& c) {
   return d;
 }
 
-class Live : public recognizer::EventSink {
+class Live : public live::EventSink {
  public:
   using Item = std::variant<recognizer::InteractionEvent, pipeline::FrameFeature>;
 
-  Live(recognizer::OnlineRunOptions opts, bool features) : features_(features) {
+  Live(live::OnlineRunOptions opts, bool features) : features_(features) {
     opts.sinks = {this};
-    opts.on_start = [this](recognizer::OnlinePipeline& p) {
+    opts.on_start = [this](live::OnlinePipeline& p) {
       std::lock_guard lock(mu_);
       pipeline_ = &p;
       if (stop_requested_) p.stop();
     };
     thread_ = std::thread([this, opts = std::move(opts)] {
       std::exception_ptr err;
-      recognizer::OnlineRunResult r;
+      live::OnlineRunResult r;
       try {
-        r = recognizer::run_online(opts);
+        r = live::run_online(opts);
       } catch (...) {
         err = std::current_exception();
       }
@@ -79,7 +79,7 @@ class Live : public recognizer::EventSink {
   void on_feature(const pipeline::FrameFeature& f) override {
     if (features_) push(f);
   }
-  void close(const recognizer::LiveCounters&) override {
+  void close(const live::LiveCounters&) override {
     std::lock_guard lock(mu_);
     pipeline_ = nullptr;  // run() is about to return: no stop() past this point
   }
@@ -153,8 +153,8 @@ class Live : public recognizer::EventSink {
   std::deque<Item> queue_;
   bool done_ = false, stop_requested_ = false;
   std::exception_ptr error_;
-  recognizer::LiveCounters counters_;
-  recognizer::OnlinePipeline* pipeline_ = nullptr;
+  live::LiveCounters counters_;
+  live::OnlinePipeline* pipeline_ = nullptr;
   std::thread thread_;
 };
 
@@ -177,7 +177,7 @@ void init_live(py::module_& m) {
       [](const std::string& source, const std::string& db, const ConfigPtr& cfg,
          const std::string& rig, const std::string& object, const std::string& record, bool log,
          bool features) {
-        recognizer::OnlineRunOptions o;
+        live::OnlineRunOptions o;
         o.source = source;
         o.db_path = db;
         o.cfg = config_or_default(cfg)->cfg;

@@ -1,7 +1,7 @@
 // What the live-pipeline integration tests share: a generated clip and a bounded run.
 #pragma once
 
-#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/live/pipeline.h>
 #include <bisector/synth/generator.h>
 
 #include <catch2/catch.hpp>
@@ -29,7 +29,7 @@ inline std::shared_ptr<const replay::Session> make_clip(const std::string& id) {
 /// Runs the pipeline on a thread; a run that does not end within `limit` is a hang: the test
 /// fails and the process ends at once (joining a hung run would wait forever). Returns the
 /// error the run ended with, empty if none.
-inline std::string run_bounded(recognizer::OnlinePipeline& p, std::chrono::seconds limit) {
+inline std::string run_bounded(live::OnlinePipeline& p, std::chrono::seconds limit) {
   auto done = std::make_shared<std::promise<std::string>>();
   auto result = done->get_future();
   std::thread t([&p, done] {

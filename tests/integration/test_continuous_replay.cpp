@@ -7,9 +7,9 @@
 #include <bisector/recognizer/indexer.h>
 #include <bisector/recognizer/methods.h>
 #include <bisector/recognizer/online_eval.h>
-#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/live/pipeline.h>
 #include <bisector/recognizer/online_setup.h>
-#include <bisector/recognizer/online_sinks.h>
+#include <bisector/live/sinks.h>
 #include <bisector/replay/replay_source.h>
 #include <bisector/synth/generator.h>
 
@@ -86,10 +86,10 @@ TEST_CASE("a continuous session replayed through the live pipeline: its interact
   rep.factor = 0.0;
   replay::ReplaySource source(session, rep, "continuous");
   recognizer::OnlineRecognizer rec(setup->templates, thresholds, cfg, recognizer::recognizer_options(cfg));
-  recognizer::LiveOptions lo;
+  live::LiveOptions lo;
   lo.cfg = cfg;
-  recognizer::OnlinePipeline pipeline(source, session->rig, std::move(rec), lo);
-  recognizer::CollectSink sink;
+  live::OnlinePipeline pipeline(source, session->rig, std::move(rec), lo);
+  live::CollectSink sink;
   pipeline.add_sink(&sink);
   const auto c = pipeline.run();
   CHECK(c.dropped == 0);

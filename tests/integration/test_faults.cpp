@@ -5,8 +5,8 @@
 // recording; a sink blocks; the feature stage is slow.
 #include <bisector/drivers/emulators/pty_device.h>
 #include <bisector/drivers/serial_transport.h>
-#include <bisector/recognizer/online_pipeline.h>
-#include <bisector/recognizer/online_sinks.h>
+#include <bisector/live/pipeline.h>
+#include <bisector/live/sinks.h>
 #include <bisector/replay/replay_source.h>
 #include <bisector/replay/session.h>
 
@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CountingSink : recognizer::EventSink {
+struct CountingSink : live::EventSink {
   std::vector<double> times;
   bool closed = false;
   bool throw_on_feature = false;
@@ -39,7 +39,7 @@ struct CountingSink : recognizer::EventSink {
     times.push_back(f.time);
     if (throw_on_feature && times.size() == 3) throw BisectorError("injected sink fault");
   }
-  void close(const recognizer::LiveCounters&) override { closed = true; }
+  void close(const live::LiveCounters&) override { closed = true; }
 };
 
 PipelineConfig fast_config() {
@@ -96,7 +96,7 @@ TEST_CASE("fault: a stage that throws ends the live run promptly with its error,
   replay::ReplayOptions ro;
   ro.factor = 0.0;
   replay::ReplaySource source(session, ro, "fault");
-  recognizer::LiveOptions lo;
+  live::LiveOptions lo;
   lo.cfg = fast_config();
   CountingSink sink;
   SECTION("a feature worker throws on the 5th frame; the recording is closed and readable") {
@@ -105,7 +105,7 @@ TEST_CASE("fault: a stage that throws ends the live run promptly with its error,
     lo.feature_fault = [n](const RigFrame&) {
       if (++*n == 5) throw BisectorError("injected feature fault");
     };
-    recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
+    live::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
     pipeline.add_sink(&sink);
     const std::string error = test::run_bounded(pipeline, std::chrono::seconds(30));
     CHECK(error.find("injected feature fault") != std::string::npos);
@@ -122,7 +122,7 @@ TEST_CASE("fault: a stage that throws ends the live run promptly with its error,
   }
   SECTION("a sink throws") {
     sink.throw_on_feature = true;
-    recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
+    live::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
     pipeline.add_sink(&sink);
     const std::string error = test::run_bounded(pipeline, std::chrono::seconds(30));
     CHECK(error.find("injected sink fault") != std::string::npos);
@@ -143,10 +143,10 @@ TEST_CASE("fault: the disk fills while recording: the run ends naming the file, 
     replay::ReplayOptions ro;
     ro.factor = 0.0;
     replay::ReplaySource source(session, ro, "disk-full");
-    recognizer::LiveOptions lo;
+    live::LiveOptions lo;
     lo.cfg = fast_config();
     lo.record_path = path;
-    recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
+    live::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
     CountingSink sink;
     pipeline.add_sink(&sink);
     const std::string error = test::run_bounded(pipeline, std::chrono::seconds(30));
@@ -185,13 +185,13 @@ TEST_CASE("fault: a sink blocks: ingest and the recording go on, frames are drop
   ro.factor = 2.0;  // paced as a device, twice as fast
   ro.live = true;
   replay::ReplaySource source(session, ro, "sink-blocks");
-  recognizer::LiveOptions lo;
+  live::LiveOptions lo;
   lo.cfg = fast_config();
   lo.cfg.live.queue_frames = 4;
   lo.record_path = scratch("sink-blocks.bsn");
-  recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
-  struct BlockingSink : recognizer::EventSink {
-    recognizer::OnlinePipeline* p = nullptr;
+  live::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
+  struct BlockingSink : live::EventSink {
+    live::OnlinePipeline* p = nullptr;
     size_t features = 0;
     uint64_t samples_before = 0, samples_after = 0;
     void on_event(const recognizer::InteractionEvent&) override {}
@@ -228,13 +228,13 @@ TEST_CASE("fault: a slow feature stage costs no recorded sample") {
   ro.factor = 2.0;
   ro.live = true;
   replay::ReplaySource source(session, ro, "slow-features");
-  recognizer::LiveOptions lo;
+  live::LiveOptions lo;
   lo.cfg = fast_config();
   lo.cfg.live.queue_frames = 4;
   lo.record_path = scratch("slow-features.bsn");
   // Every feature takes 0.3 s more: two workers manage ~7 frames a second of the 20 offered.
   lo.feature_fault = [](const RigFrame&) { std::this_thread::sleep_for(std::chrono::milliseconds(300)); };
-  recognizer::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
+  live::OnlinePipeline pipeline(source, session->rig, std::nullopt, lo);
   CountingSink sink;
   pipeline.add_sink(&sink);
   REQUIRE(test::run_bounded(pipeline, std::chrono::seconds(60)).empty());
@@ -254,11 +254,11 @@ TEST_CASE("fault: the source disconnects mid-stream and comes back: the run goes
   const std::string port = pty.link_path();
   drivers::polhemus::PolhemusSource source([port] { return drivers::open_serial({port, 115200}); },
                                            drivers::test::fast_options());
-  recognizer::LiveOptions lo;
+  live::LiveOptions lo;
   lo.cfg = fast_config();
   lo.cfg.live.feature_rate = 5.0;
   lo.record_path = scratch("disconnect.bsn");
-  recognizer::OnlinePipeline pipeline(source, default_rig(), std::nullopt, lo);
+  live::OnlinePipeline pipeline(source, default_rig(), std::nullopt, lo);
   CountingSink sink;
   pipeline.add_sink(&sink);
   std::thread fault([&] {
@@ -311,7 +311,7 @@ TEST_CASE("fault: the SQLite database is locked by another process while events 
 
   recognizer::LogWriterOptions lw;
   lw.memory_capacity = 4;  // so that the wait also goes through the spill file
-  recognizer::DatabaseLogSink sink(db, "locked-test", lw, 30.0);
+  live::DatabaseLogSink sink(db, "locked-test", lw, 30.0);
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 30; ++i) {
     recognizer::InteractionEvent e;

@@ -4,8 +4,8 @@
 #include <bisector/pipeline/frame_assembly.h>
 #include <bisector/recognizer/keyframes.h>
 #include <bisector/recognizer/online_eval.h>
-#include <bisector/recognizer/online_pipeline.h>
-#include <bisector/recognizer/online_sinks.h>
+#include <bisector/live/pipeline.h>
+#include <bisector/live/sinks.h>
 #include <bisector/replay/replay_source.h>
 #include <bisector/synth/generator.h>
 
@@ -63,11 +63,11 @@ TEST_CASE("replay at factor 0 through the live pipeline: lossless, ordered, self
   recognizer::RecognizerOptions rec_opts;
   rec_opts.min_duration = 0.0;
   recognizer::OnlineRecognizer rec({tpl}, {{tpl.label, 0.02}}, cfg, rec_opts);
-  recognizer::LiveOptions lo;
+  live::LiveOptions lo;
   lo.cfg = cfg;
-  recognizer::OnlinePipeline pipeline(source, session->rig, std::move(rec), lo);
+  live::OnlinePipeline pipeline(source, session->rig, std::move(rec), lo);
 
-  struct OrderSink : recognizer::EventSink {
+  struct OrderSink : live::EventSink {
     std::vector<double> times;
     std::vector<recognizer::InteractionEvent> events;
     void on_event(const recognizer::InteractionEvent& e) override { events.push_back(e); }

@@ -97,7 +97,7 @@ TEST_CASE("the live monitor tells the page each part's sensor state and every cl
   CHECK(poses->parts[kBoneCount].status == PartStatus::invalid);
   CHECK(poses->parts[static_cast<int>(Bone::torso)].status == PartStatus::ok);
 
-  recognizer::Tick t;
+  live::Tick t;
   t.stream_time = 3.0;
   t.candidate = recognizer::Candidate{"pick_up", 0.4, 17, 0.05};
   t.classes = {{"pick_up", 0.4, 17, 0.05},

@@ -1,8 +1,6 @@
 // The replay source: lossless ordered delivery, timing at factor 1 and 4, ranges, looping,
-// stop(), spec parsing and open_source().
-#include <bisector/drivers/open.h>
+// stop() and spec parsing (open_source: tests/live/test_sources.cpp).
 #include <bisector/replay/replay_source.h>
-#include <bisector/replay/sources.h>
 
 #include <catch2/catch.hpp>
 
@@ -291,39 +289,14 @@ TEST_CASE("replay specs parse, and bad ones say what is wrong") {
              Catch::Contains("cannot open"));
 }
 
-TEST_CASE("open_source opens replay specs and bare session paths, and rejects unknown kinds") {
-  std::filesystem::create_directories(BISECTOR_TEST_TMP);
-  const std::string path = std::string(BISECTOR_TEST_TMP) + "/replay_source_open.bsn";
-  auto s = make_session(0.2, 16);
+TEST_CASE("a replay source refuses a missing file and a negative factor") {
+  const std::string path = std::string(BISECTOR_TEST_TMP) + "/replay_source_refuse.bsn";
+  auto s = make_session(0.1, 16);
   {
     SessionWriter w(path, s->metadata, s->rig);
     w.write(s->samples);
   }
-  auto src = open_source("replay:" + path + "?factor=0");
-  REQUIRE(src.ok());
-  CHECK((*src)->rig().has_value());
-  CHECK(drain(**src).size() == s->samples.size());
-  auto bare = open_source(path + "?factor=0&start=0.1");
-  REQUIRE(bare.ok());
-  CHECK(drain(**bare).size() == s->samples.size() / 2);
-  auto bad = open_source("teleport:/dev/null");
-  REQUIRE_FALSE(bad.ok());
-  CHECK_THAT(bad.error().to_string(),
-             Catch::Contains("unknown source") && Catch::Contains("replay:"));
   CHECK_THROWS_AS(ReplaySource(path + ".missing"), BisectorError);
   CHECK_THROWS_AS(ReplaySource(s, ReplayOptions{-2.0}), BisectorError);
-}
-
-TEST_CASE("the source table is replay's row then every driver kind, each in --help") {
-  const auto& kinds = source_kinds();
-  const auto& drivers = drivers::driver_source_kinds();
-  REQUIRE(kinds.size() == drivers.size() + 1);
-  CHECK(kinds[0].prefix == "replay:");
-  const std::string usage = source_usage();
-  for (size_t i = 0; i < drivers.size(); ++i) {
-    INFO(drivers[i].prefix);
-    CHECK(kinds[i + 1].prefix == drivers[i].prefix);
-    CHECK(kinds[i + 1].open == drivers[i].open);
-    CHECK(usage.find(drivers[i].usage) != std::string::npos);
-  }
+  CHECK_NOTHROW(ReplaySource(path));
 }

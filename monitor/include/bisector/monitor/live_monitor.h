@@ -5,7 +5,7 @@
 
 #include <bisector/monitor/server.h>
 #include <bisector/pipeline_config.h>
-#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/live/pipeline.h>
 #include <bisector/rig.h>
 
 #include <memory>
@@ -22,7 +22,7 @@ struct LiveMonitorOptions {
   std::string source;         ///< described to the page
 };
 
-class LiveMonitor : public recognizer::EventSink {
+class LiveMonitor : public live::EventSink {
  public:
   /// Starts the server (throws BisectorError as Server does).
   LiveMonitor(ServerOptions server, const RigConfig& rig, LiveMonitorOptions opts);
@@ -31,9 +31,9 @@ class LiveMonitor : public recognizer::EventSink {
 
   void on_frame(const RigFrame& f) override;
   void on_event(const recognizer::InteractionEvent& e) override;
-  void on_tick(const recognizer::Tick& t) override;
+  void on_tick(const live::Tick& t) override;
   void on_provisional(const recognizer::ProvisionalLabel& p) override;
-  void close(const recognizer::LiveCounters& c) override;
+  void close(const live::LiveCounters& c) override;
 
  private:
   struct Impl;

@@ -19,6 +19,9 @@ struct RecognizerSetup {
   std::string object;            ///< the object the templates were restricted to, or empty
 };
 
+/// The recognizer's options as the pipeline config sets them ([recognizer]).
+RecognizerOptions recognizer_options(const PipelineConfig& cfg);
+
 /// Loads the multi_pfh clips of `db_path`. Class thresholds come from the database's meta
 /// table; when it has none they are computed (class_thresholds) and stored. The config's
 /// recognizer.threshold_scale multiplies them; recognizer.override_threshold > 0 replaces them.
@@ -27,9 +30,6 @@ struct RecognizerSetup {
 /// the database holds clips of that object only those become templates, and the thresholds
 /// are computed from them (and stored under the object's name). Empty, or an object the
 /// database has no clips of: every clip is a template.
-/// The recognizer's options as the pipeline config sets them ([recognizer]).
-RecognizerOptions recognizer_options(const PipelineConfig& cfg);
-
 Result<RecognizerSetup> load_recognizer(const std::string& db_path, const PipelineConfig& cfg,
                                         const std::string& object = {});
 

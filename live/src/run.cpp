@@ -1,9 +1,9 @@
 // Wiring a source, the database and the sinks into one live run.
-#include <bisector/recognizer/online_run.h>
+#include <bisector/live/run.h>
 
 #include <bisector/recognizer/online_setup.h>
-#include <bisector/recognizer/online_sinks.h>
-#include <bisector/replay/sources.h>
+#include <bisector/live/sinks.h>
+#include <bisector/live/sources.h>
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -12,10 +12,10 @@
 #include <csignal>
 #include <thread>
 
-namespace bisector::recognizer {
+namespace bisector::live {
 
 OnlineRunResult run_online(const OnlineRunOptions& opts) {
-  auto src = replay::open_source(opts.source);
+  auto src = open_source(opts.source);
   if (!src) throw BisectorError(src.error());
   drivers::Source& source = **src;
 
@@ -33,18 +33,18 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   }
   for (const auto& a : source.stream_info().labels) result.truth.push_back({a.label, a.start, a.end});
 
-  std::optional<OnlineRecognizer> rec;
+  std::optional<recognizer::OnlineRecognizer> rec;
   if (!opts.db_path.empty()) {
     std::string object = opts.object;
     if (object.empty() && rig.object) object = rig.object->name;
     if (object == "*") object.clear();
-    auto setup = load_recognizer(opts.db_path, opts.cfg, object);
+    auto setup = recognizer::load_recognizer(opts.db_path, opts.cfg, object);
     if (!setup) throw BisectorError(setup.error());
     result.thresholds = setup->thresholds;
     result.threshold_origin = setup->threshold_origin;
     result.templates = setup->templates.size();
     result.object = setup->object;
-    RecognizerOptions ro = recognizer_options(opts.cfg);
+    recognizer::RecognizerOptions ro = recognizer::recognizer_options(opts.cfg);
     ro.emit_other = opts.recognizer.emit_other;
     rec.emplace(std::move(setup->templates), setup->thresholds, opts.cfg, ro);
   }
@@ -63,7 +63,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   if (!opts.json_path.empty()) pipeline.add_sink(&json.emplace(opts.json_path, opts.json_features));
   std::optional<DatabaseLogSink> dblog;
   if (!opts.db_path.empty() && opts.log_to_db) {
-    LogWriterOptions lw;
+    recognizer::LogWriterOptions lw;
     lw.spill_path = opts.log_spill;
     pipeline.add_sink(&dblog.emplace(opts.db_path, opts.source, lw));
     if (console) console->add_status([&dblog] { return dblog->status_text(); });
@@ -104,4 +104,4 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   return result;
 }
 
-}  // namespace bisector::recognizer
+}  // namespace bisector::live

@@ -1,16 +1,17 @@
-// The table of source kinds behind open_source(). Register kinds here explicitly (no static
+// The one table of source kinds behind open_source(): replay's row, then the drivers' own. Register kinds here explicitly (no static
 // constructors): one row per spec prefix.
+#include <bisector/live/sources.h>
+
 #include <bisector/drivers/open.h>
 #include <bisector/replay/replay_source.h>
-#include <bisector/replay/sources.h>
 
 #include <filesystem>
 
-namespace bisector::replay {
+namespace bisector::live {
 namespace {
 
 Result<std::unique_ptr<drivers::Source>> open_replay_kind(const std::string& spec) {
-  auto r = open_replay(spec);
+  auto r = replay::open_replay(spec);
   if (!r.ok()) return r.error();
   return std::unique_ptr<drivers::Source>(std::move(r.value()));
 }
@@ -54,4 +55,4 @@ std::string source_usage() {
   return s;
 }
 
-}  // namespace bisector::replay
+}  // namespace bisector::live

@@ -3,7 +3,7 @@
 
 #include <bisector/recognizer/database.h>
 #include <bisector/recognizer/log_writer.h>
-#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/live/pipeline.h>
 
 #include <cstdio>
 #include <functional>
@@ -11,14 +11,14 @@
 #include <string>
 #include <vector>
 
-namespace bisector::recognizer {
+namespace bisector::live {
 
 /// Prints events as they happen, and on a terminal a live status line (current best
 /// candidate, stream time, counters) that is rewritten in place.
 class ConsoleSink : public EventSink {
  public:
   explicit ConsoleSink(std::FILE* out = stdout, bool status_line = true);
-  void on_event(const InteractionEvent& e) override;
+  void on_event(const recognizer::InteractionEvent& e) override;
   void on_tick(const Tick& t) override;
   void close(const LiveCounters& c) override;
   /// More text for the status line (the interaction log's backlog); empty: nothing shown.
@@ -38,9 +38,9 @@ class JsonLinesSink : public EventSink {
   /// `path` "-" is stdout. Throws BisectorError if the file cannot be created.
   explicit JsonLinesSink(const std::string& path, bool features = false);
   ~JsonLinesSink() override;
-  void on_event(const InteractionEvent& e) override;
+  void on_event(const recognizer::InteractionEvent& e) override;
   void on_feature(const pipeline::FrameFeature& f) override;
-  void on_provisional(const ProvisionalLabel& p) override;
+  void on_provisional(const recognizer::ProvisionalLabel& p) override;
   void close(const LiveCounters& c) override;
 
  private:
@@ -55,20 +55,20 @@ class JsonLinesSink : public EventSink {
 /// close() waits up to `close_timeout_s` for the backlog, then leaves the rest in the spill.
 class DatabaseLogSink : public EventSink {
  public:
-  DatabaseLogSink(std::string db_target, std::string source_name, LogWriterOptions opts = {},
+  DatabaseLogSink(std::string db_target, std::string source_name, recognizer::LogWriterOptions opts = {},
                   double close_timeout_s = 10.0);
-  void on_event(const InteractionEvent& e) override;
+  void on_event(const recognizer::InteractionEvent& e) override;
   void close(const LiveCounters& c) override;
   /// Ids of the entries written so far.
   std::vector<int64_t> logged() const { return writer_.written_ids(); }
-  LogWriterStatus status() const { return writer_.status(); }
+  recognizer::LogWriterStatus status() const { return writer_.status(); }
   /// "log: 12 pending (unreachable)" while entries wait; empty when none do.
   std::string status_text() const;
 
  private:
   std::string source_;
   double close_timeout_s_;
-  LogWriter writer_;
+  recognizer::LogWriter writer_;
 };
 
 /// Keeps the events in memory (tests, the demo's final comparison), and with `keep_features`
@@ -76,13 +76,13 @@ class DatabaseLogSink : public EventSink {
 class CollectSink : public EventSink {
  public:
   explicit CollectSink(bool keep_features = false) : keep_features_(keep_features) {}
-  void on_event(const InteractionEvent& e) override { events.push_back(e); }
-  void on_provisional(const ProvisionalLabel& p) override { provisional.push_back(p); }
+  void on_event(const recognizer::InteractionEvent& e) override { events.push_back(e); }
+  void on_provisional(const recognizer::ProvisionalLabel& p) override { provisional.push_back(p); }
   void on_feature(const pipeline::FrameFeature& f) override {
     if (keep_features_) features.push_back(f);
   }
-  std::vector<InteractionEvent> events;
-  std::vector<ProvisionalLabel> provisional;
+  std::vector<recognizer::InteractionEvent> events;
+  std::vector<recognizer::ProvisionalLabel> provisional;
   std::vector<pipeline::FrameFeature> features;
 
  private:
@@ -90,10 +90,10 @@ class CollectSink : public EventSink {
 };
 
 /// JSON of one event (no key-frames), shared by the sinks and `bisector live --json`.
-std::string event_json(const InteractionEvent& e);
+std::string event_json(const recognizer::InteractionEvent& e);
 /// JSON of a provisional label change: {"type":"provisional","time":..,"label":..,...}.
-std::string provisional_json(const ProvisionalLabel& p);
+std::string provisional_json(const recognizer::ProvisionalLabel& p);
 /// The counters as a human-readable block.
 std::string counters_text(const LiveCounters& c);
 
-}  // namespace bisector::recognizer
+}  // namespace bisector::live

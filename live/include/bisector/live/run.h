@@ -4,7 +4,7 @@
 
 #include <bisector/pipeline_config.h>
 #include <bisector/recognizer/online_eval.h>
-#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/live/pipeline.h>
 #include <bisector/result.h>
 
 #include <functional>
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace bisector::recognizer {
+namespace bisector::live {
 
 struct OnlineRunOptions {
   std::string source;            ///< a source spec (replay:FILE?factor=F, polhemus-usb, can:can0, ...)
@@ -21,7 +21,7 @@ struct OnlineRunOptions {
   std::string rig_path;          ///< rig for hardware sources (replay uses the session's rig)
   std::string object;            ///< templates of this object only; empty: the rig's object; "*": all
   PipelineConfig cfg;
-  RecognizerOptions recognizer;
+  recognizer::RecognizerOptions recognizer;
   std::string record_path;       ///< record raw samples here
   std::string json_path;         ///< JSON lines of events ("-" stdout)
   bool json_features = false;    ///< also a JSON line per feature frame
@@ -39,10 +39,10 @@ struct OnlineRunOptions {
 };
 
 struct OnlineRunResult {
-  std::vector<InteractionEvent> events;
-  std::vector<ProvisionalLabel> provisional;  ///< changes of the provisional label, in time order
+  std::vector<recognizer::InteractionEvent> events;
+  std::vector<recognizer::ProvisionalLabel> provisional;  ///< changes of the provisional label, in time order
   LiveCounters counters;
-  std::vector<TruthSegment> truth;  ///< the replayed session's annotations, if any
+  std::vector<recognizer::TruthSegment> truth;  ///< the replayed session's annotations, if any
   std::map<std::string, double> thresholds;
   std::string threshold_origin;
   size_t templates = 0;
@@ -54,4 +54,4 @@ struct OnlineRunResult {
 /// Throws BisectorError on configuration errors (bad spec, missing database, bad rig).
 OnlineRunResult run_online(const OnlineRunOptions& opts);
 
-}  // namespace bisector::recognizer
+}  // namespace bisector::live

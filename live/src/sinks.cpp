@@ -1,13 +1,13 @@
 // Console, JSON-lines and database sinks of the live pipeline.
-#include <bisector/recognizer/online_sinks.h>
+#include <bisector/live/sinks.h>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-namespace bisector::recognizer {
+namespace bisector::live {
 
-std::string event_json(const InteractionEvent& e) {
+std::string event_json(const recognizer::InteractionEvent& e) {
   return fmt::format(
       "{{\"type\":\"interaction\",\"label\":\"{}\",\"object\":\"{}\",\"start\":{:.4f},\"end\":{:.4f},"
       "\"emitted_at\":{:.4f},\"distance\":{:.6g},\"score\":{:.4f},\"best_clip\":{},"
@@ -16,7 +16,7 @@ std::string event_json(const InteractionEvent& e) {
       e.start_frame, e.end_frame, e.keyframes.size());
 }
 
-std::string provisional_json(const ProvisionalLabel& p) {
+std::string provisional_json(const recognizer::ProvisionalLabel& p) {
   return fmt::format("{{\"type\":\"provisional\",\"time\":{:.4f},\"label\":{},\"score\":{:.4f},\"clip\":{}}}",
                      p.time, p.label.empty() ? "null" : "\"" + p.label + "\"", p.score, p.clip);
 }
@@ -47,7 +47,7 @@ void ConsoleSink::clear_status() {
   status_shown_ = false;
 }
 
-void ConsoleSink::on_event(const InteractionEvent& e) {
+void ConsoleSink::on_event(const recognizer::InteractionEvent& e) {
   clear_status();
   std::fprintf(out_, "[%8.2f s] %-10s %6.2f - %6.2f s  (object %s, score %.2f, best clip #%lld)\n",
                e.emitted_at, e.label.c_str(), e.start_time, e.end_time,
@@ -89,12 +89,12 @@ JsonLinesSink::~JsonLinesSink() {
   if (own_ && f_) std::fclose(f_);
 }
 
-void JsonLinesSink::on_event(const InteractionEvent& e) {
+void JsonLinesSink::on_event(const recognizer::InteractionEvent& e) {
   std::fprintf(f_, "%s\n", event_json(e).c_str());
   std::fflush(f_);
 }
 
-void JsonLinesSink::on_provisional(const ProvisionalLabel& p) {
+void JsonLinesSink::on_provisional(const recognizer::ProvisionalLabel& p) {
   std::fprintf(f_, "%s\n", provisional_json(p).c_str());
   std::fflush(f_);
 }
@@ -130,13 +130,13 @@ void JsonLinesSink::close(const LiveCounters& c) {
 // ---------------------------------------------------------------- database
 
 DatabaseLogSink::DatabaseLogSink(std::string db_target, std::string source_name,
-                                 LogWriterOptions opts, double close_timeout_s)
+                                 recognizer::LogWriterOptions opts, double close_timeout_s)
     : source_(std::move(source_name)),
       close_timeout_s_(close_timeout_s),
       writer_(std::move(db_target), std::move(opts)) {}
 
-void DatabaseLogSink::on_event(const InteractionEvent& e) {
-  LoggedInteraction li;
+void DatabaseLogSink::on_event(const recognizer::InteractionEvent& e) {
+  recognizer::LoggedInteraction li;
   li.label = e.label;
   li.start = e.start_time;
   li.end = e.end_time;
@@ -161,4 +161,4 @@ void DatabaseLogSink::close(const LiveCounters&) {
     spdlog::info("interaction log: {} interactions written", st.written);
 }
 
-}  // namespace bisector::recognizer
+}  // namespace bisector::live

@@ -1,5 +1,6 @@
-// Opening any sample source from a spec string ("replay:FILE?factor=1", later hardware):
-// the one place the CLI and tests turn a --source argument into a drivers::Source.
+// Opening any sample source from a spec string ("replay:FILE?factor=1", "polhemus-usb",
+// "can:can0", ...): the one place the CLI and tests turn a --source argument into a
+// drivers::Source. It lives above replay/ and drivers/, whose kinds it lists.
 #pragma once
 
 #include <bisector/drivers/source.h>
@@ -10,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-namespace bisector::replay {
+namespace bisector::live {
 
 /// One kind of source: the spec prefix that selects it and how to open it.
 struct SourceKind {
@@ -29,4 +30,4 @@ Result<std::unique_ptr<drivers::Source>> open_source(const std::string& spec);
 /// The usage lines of every kind, one per line (for --help texts).
 std::string source_usage();
 
-}  // namespace bisector::replay
+}  // namespace bisector::live

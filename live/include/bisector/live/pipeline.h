@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace bisector::recognizer {
+namespace bisector::live {
 
 /// Median and 99th percentile of a latency, in milliseconds.
 struct LatencySummary {
@@ -50,8 +50,8 @@ struct LiveCounters {
 /// What sinks are told every half second or so.
 struct Tick {
   double stream_time = 0.0;
-  std::optional<Candidate> candidate;
-  std::vector<Candidate> classes;  ///< every class's best candidate now (OnlineRecognizer::class_candidates)
+  std::optional<recognizer::Candidate> candidate;
+  std::vector<recognizer::Candidate> classes;  ///< every class's best candidate now (OnlineRecognizer::class_candidates)
   LiveCounters counters;
 };
 
@@ -61,10 +61,10 @@ struct Tick {
 class EventSink {
  public:
   virtual ~EventSink() = default;
-  virtual void on_event(const InteractionEvent& e) = 0;
+  virtual void on_event(const recognizer::InteractionEvent& e) = 0;
   virtual void on_tick(const Tick&) {}
   /// The provisional label changed (OnlineRecognizer::take_provisional), in stream order.
-  virtual void on_provisional(const ProvisionalLabel&) {}
+  virtual void on_provisional(const recognizer::ProvisionalLabel&) {}
   virtual void on_feature(const pipeline::FrameFeature&) {}
   /// Every assembled frame, before decimation (the monitor's bone poses). Called from the
   /// ingest thread, not the recognizer's: it must return at once and never block.
@@ -74,7 +74,7 @@ class EventSink {
 
 struct LiveOptions {
   PipelineConfig cfg;
-  RecognizerOptions recognizer;
+  recognizer::RecognizerOptions recognizer;
   /// If set, every raw sample is recorded here (never dropped), by a recorder stage of its own
   /// fed straight from the source's reads: a slow feature stage or sink cannot cost a sample.
   std::string record_path;
@@ -89,7 +89,7 @@ class OnlinePipeline {
   /// `recognizer` may be empty (features and counters only). Throws BisectorError if the
   /// feature engine cannot be built (e.g. the object mesh is missing).
   OnlinePipeline(drivers::Source& source, const RigConfig& rig,
-                 std::optional<OnlineRecognizer> recognizer, LiveOptions opts);
+                 std::optional<recognizer::OnlineRecognizer> recognizer, LiveOptions opts);
   ~OnlinePipeline();
   void add_sink(EventSink* sink);
   /// Runs until the source ends or stop() is called; drains every stage, joins every thread.
@@ -106,4 +106,4 @@ class OnlinePipeline {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace bisector::recognizer
+}  // namespace bisector::live

@@ -1,5 +1,5 @@
 // The stage loops of the live pipeline and the runner that wires them to threads.
-#include <bisector/recognizer/online_pipeline.h>
+#include <bisector/live/pipeline.h>
 
 #include <bisector/pipeline/bounded_queue.h>
 #include <bisector/pipeline/frame_assembly.h>
@@ -15,7 +15,7 @@
 #include <map>
 #include <thread>
 
-namespace bisector::recognizer {
+namespace bisector::live {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -64,7 +64,7 @@ class LatencyLog {
 struct OnlinePipeline::Impl {
   drivers::Source& source;
   RigConfig rig;
-  std::optional<OnlineRecognizer> recognizer;
+  std::optional<recognizer::OnlineRecognizer> recognizer;
   LiveOptions opts;
   pipeline::FeatureEngine engine;
   std::vector<EventSink*> sinks;
@@ -108,7 +108,7 @@ struct OnlinePipeline::Impl {
   std::atomic<uint64_t> keyframes{0};  // written by the recognizer stage
   std::atomic<uint64_t> recorded{0};   // samples handed to the session writer
 
-  Impl(drivers::Source& src, const RigConfig& r, std::optional<OnlineRecognizer> rec, LiveOptions o)
+  Impl(drivers::Source& src, const RigConfig& r, std::optional<recognizer::OnlineRecognizer> rec, LiveOptions o)
       : source(src),
         rig(r),
         recognizer(std::move(rec)),
@@ -266,7 +266,7 @@ struct OnlinePipeline::Impl {
     uint64_t want = 0;
     double last_tick = wall();
     std::deque<std::pair<double, double>> arrivals;  // (stream time, wall arrival) of recent frames
-    auto deliver = [&](const std::vector<InteractionEvent>& evs) {
+    auto deliver = [&](const std::vector<recognizer::InteractionEvent>& evs) {
       for (const auto& e : evs) {
         const double now = wall();
         for (const auto& [t, a] : arrivals)
@@ -312,7 +312,7 @@ struct OnlinePipeline::Impl {
         for (EventSink* s : sinks) s->on_feature(f);
         if (recognizer) {
           deliver(recognizer->push(f));
-          for (const ProvisionalLabel& pl : recognizer->take_provisional())
+          for (const recognizer::ProvisionalLabel& pl : recognizer->take_provisional())
             for (EventSink* s : sinks) s->on_provisional(pl);
           keyframes = recognizer->keyframes();
         }
@@ -334,7 +334,7 @@ struct OnlinePipeline::Impl {
 };
 
 OnlinePipeline::OnlinePipeline(drivers::Source& source, const RigConfig& rig,
-                               std::optional<OnlineRecognizer> recognizer, LiveOptions opts)
+                               std::optional<recognizer::OnlineRecognizer> recognizer, LiveOptions opts)
     : impl_(std::make_unique<Impl>(source, rig, std::move(recognizer), std::move(opts))) {}
 
 OnlinePipeline::~OnlinePipeline() = default;
@@ -387,4 +387,4 @@ LiveCounters OnlinePipeline::run() {
   return c;
 }
 
-}  // namespace bisector::recognizer
+}  // namespace bisector::live
