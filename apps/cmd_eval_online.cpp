@@ -3,15 +3,13 @@
 #include "commands.h"
 
 #include <bisector/live/run.h>
-#include <bisector/recognizer/online_setup.h>
 #include <bisector/live/sinks.h>
+#include <bisector/recognizer/online_study.h>
 #include <bisector/replay/session.h>
 
 #include <fmt/format.h>
 
 #include <filesystem>
-#include <functional>
-#include <map>
 #include <fstream>
 #include <iostream>
 
@@ -32,119 +30,48 @@ struct EvalOnlineArgs {
   bool calibrate_by_subject = false;
 };
 
-// One session's replay, kept for re-running the recognizer under other settings.
-struct Replayed {
-  std::string file;
-  std::string subject;  // from the session's metadata (for --calibrate-by subject)
-  std::vector<pipeline::FrameFeature> features;
-  std::vector<recognizer::TruthSegment> truth;
-  std::string object;  // the templates' object ("" = all)
-};
-
-/// The database's templates and thresholds under `cfg`, loaded once per object.
-class Setups {
- public:
-  Setups(std::string db, PipelineConfig cfg) : db_(std::move(db)), cfg_(std::move(cfg)) {}
-  const recognizer::RecognizerSetup& get(const std::string& object) {
-    auto it = by_object_.find(object);
-    if (it != by_object_.end()) return it->second;
-    auto setup = recognizer::load_recognizer(db_, cfg_, object);
-    if (!setup) throw BisectorError(setup.error());
-    return by_object_.emplace(object, std::move(setup).value()).first->second;
-  }
-  const PipelineConfig& cfg() const { return cfg_; }
-
- private:
-  std::string db_;
-  PipelineConfig cfg_;
-  std::map<std::string, recognizer::RecognizerSetup> by_object_;
-};
-
-std::vector<recognizer::InteractionEvent> rerun(const Replayed& r, Setups& setups) {
-  const auto& setup = setups.get(r.object);
-  recognizer::OnlineRecognizer rec(setup.templates, setup.thresholds, setups.cfg(),
-                                   recognizer::recognizer_options(setups.cfg()));
-  std::vector<recognizer::InteractionEvent> out;
-  for (const auto& f : r.features)
-    for (auto& e : rec.push(f)) out.push_back(std::move(e));
-  for (auto& e : rec.finish()) out.push_back(std::move(e));
-  return out;
-}
-
 std::string session_subject(const std::string& file) {
   auto r = replay::SessionReader::open(file);
   if (!r) throw BisectorError(r.error());
   return (*r)->header().metadata.subject;
 }
 
-// Per-lab threshold calibration, measured honestly: for each subject, the threshold scale of
-// `grid` with the best F1 on the other subjects' sessions is applied to this subject's.
-void calibrate_by_subject(const std::vector<Replayed>& kept, const PipelineConfig& cfg, const std::string& db,
-                          const std::vector<double>& grid) {
-  std::map<std::string, std::vector<const Replayed*>> by;
-  for (const auto& r : kept) by[r.subject].push_back(&r);
-  if (by.size() < 2) throw BisectorError("--calibrate-by subject needs sessions of at least two subjects");
-  // Scores per scale per session, computed once.
-  std::map<double, std::vector<recognizer::OnlineScore>> score;
-  for (double sc : grid) {
-    PipelineConfig c = cfg;
-    c.recognizer.threshold_scale = sc;
-    Setups setups(db, c);
-    for (const auto& r : kept) score[sc].push_back(recognizer::score_events(rerun(r, setups), r.truth));
-  }
-  auto pooled = [&](double sc, const std::function<bool(size_t)>& use) {
-    recognizer::OnlineScore t;
-    for (size_t i = 0; i < kept.size(); ++i)
-      if (use(i)) t.add(score[sc][i]);
-    t.finalise();
-    return t;
-  };
-  std::cout << fmt::format("\nthreshold scale calibrated on the other subjects (grid:{}):\n",
-                           [&] { std::string g; for (double x : grid) g += fmt::format(" {:g}", x); return g; }());
-  std::cout << fmt::format("{:<10} {:>8} {:>5} {:>4} {:>4} {:>4}\n", "subject", "scale", "F1-in", "TP", "FP", "FN");
-  recognizer::OnlineScore held;
-  for (const auto& [subject, sessions] : by) {
-    double best = grid.front(), best_f1 = -1;
-    for (double sc : grid) {
-      const auto t = pooled(sc, [&](size_t i) { return kept[i].subject != subject; });
-      if (t.f1 > best_f1 + 1e-12) best = sc, best_f1 = t.f1;
-    }
-    const auto h = pooled(best, [&](size_t i) { return kept[i].subject == subject; });
-    held.add(h);
-    std::cout << fmt::format("{:<10} {:>8.3f} {:>5.2f} {:>4} {:>4} {:>4}\n", subject, best, best_f1, h.tp, h.fp, h.fn);
-  }
-  held.finalise();
-  std::cout << fmt::format("held-out subjects pooled: precision {:.3f}  recall {:.3f}  F1 {:.3f}\n", held.precision,
-                           held.recall, held.f1);
+std::string grid_text(const std::vector<double>& grid) {
+  std::string g;
+  for (double x : grid) g += fmt::format(" {:g}", x);
+  return g;
 }
 
-void explain(const std::vector<Replayed>& kept, Setups& setups) {
-  const PipelineConfig& cfg = setups.cfg();
-  for (const auto& r : kept) {
-    const recognizer::RecognizerSetup* setup = &setups.get(r.object);
-    std::cout << fmt::format("\n{}: {} feature frames\n", r.file, r.features.size());
-    for (const auto& t : r.truth) {
-      std::vector<pipeline::FrameFeature> inside;
-      std::vector<double> times;
-      for (const auto& f : r.features)
-        if (f.valid && f.time >= t.start - 0.5 && f.time <= t.end + 0.5) {
-          inside.push_back(f);
-          times.push_back(f.time);
-        }
-      std::map<std::string, std::pair<double, int64_t>> best;
-      for (const auto& tp : setup->templates) {
-        const double d = recognizer::aligned_distance(tp, inside, times, cfg.feature);
-        auto it = best.find(tp.label);
-        if (it == best.end() || d < it->second.first) best[tp.label] = {d, tp.clip_id};
-      }
-      std::string line;
-      for (const auto& [label, v] : best) {
-        auto th = setup->thresholds.find(label);
-        line += fmt::format("  {}={:.4f}/{:.4f}", label, v.first,
-                            th == setup->thresholds.end() ? 0.0 : th->second);
-      }
-      std::cout << fmt::format("  {:<10} {:6.2f}-{:6.2f} ({} frames):{}\n", t.label, t.start, t.end, inside.size(), line);
-    }
+void print_calibration(const recognizer::Calibration& c, const std::vector<double>& grid) {
+  std::cout << fmt::format("\nthreshold scale calibrated on the other subjects (grid:{}):\n", grid_text(grid));
+  std::cout << fmt::format("{:<10} {:>8} {:>5} {:>4} {:>4} {:>4}\n", "subject", "scale", "F1-in", "TP", "FP", "FN");
+  for (const auto& s : c.subjects)
+    std::cout << fmt::format("{:<10} {:>8.3f} {:>5.2f} {:>4} {:>4} {:>4}\n", s.subject, s.scale, s.f1_others,
+                             s.held_out.tp, s.held_out.fp, s.held_out.fn);
+  std::cout << fmt::format("held-out subjects pooled: precision {:.3f}  recall {:.3f}  F1 {:.3f}\n", c.pooled.precision,
+                           c.pooled.recall, c.pooled.f1);
+}
+
+void print_explanations(const std::vector<recognizer::SegmentExplanation>& ex) {
+  std::string file;
+  for (const auto& e : ex) {
+    if (e.file != file) std::cout << fmt::format("\n{}:\n", file = e.file);
+    std::string line;
+    for (const auto& c : e.classes)
+      line += fmt::format("  {}={:.4f}/{}", c.label, c.distance, c.threshold ? fmt::format("{:.4f}", *c.threshold) : "-");
+    std::cout << fmt::format("  {:<10} {:6.2f}-{:6.2f} ({} frames):{}\n", e.segment.label, e.segment.start,
+                             e.segment.end, e.frames, line);
+  }
+}
+
+void print_sweep(const std::vector<recognizer::SweepRow>& rows) {
+  std::cout << fmt::format("\n{:>8} {:>6} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "wait",
+                           "scale", "TP", "FP", "FN", "precision", "recall", "F1", "latency");
+  for (const auto& r : rows) {
+    const auto& sc = r.score;
+    std::cout << fmt::format("{:>8.5f} {:>6.2f} {:>8.3f} {:>4} {:>4} {:>4} {:>9.3f} {:>7.3f} {:>6.3f} {:>7.2f}s\n",
+                             r.stretch_penalty, r.max_wait, r.threshold_scale, sc.tp, sc.fp, sc.fn, sc.precision,
+                             sc.recall, sc.f1, sc.median_latency);
   }
 }
 
@@ -198,7 +125,7 @@ void register_eval_online(CLI::App& app) {
       events.open(fs::path(a->out) / "events.jsonl");
     }
     double stream = 0, wall = 0;
-    std::vector<Replayed> kept;
+    std::vector<recognizer::ReplayedSession> kept;
     for (size_t i = 0; i < files.size(); ++i) {
       live::OnlineRunOptions o;
       o.source = "replay:" + files[i] + "?factor=0";
@@ -211,7 +138,7 @@ void register_eval_online(CLI::App& app) {
       o.handle_signals = false;
       auto r = live::run_online(o);
       if (o.keep_features)
-        kept.push_back({files[i], session_subject(files[i]), std::move(r.features), r.truth, r.object});
+        kept.push_back({files[i], session_subject(files[i]), r.object, std::move(r.features), r.truth});
       auto s = recognizer::score_events(r.events, r.truth);
       total.add(s);
       const auto es = recognizer::score_early(r.provisional, r.truth, 0.5);
@@ -253,35 +180,14 @@ void register_eval_online(CLI::App& app) {
                              "segments ({:.3f})\n",
                              early.right, early.segments, early.rate());
     if (a->explain) {
-      Setups setups(a->db, cfg);
-      explain(kept, setups);
+      recognizer::SetupCache setups(a->db, cfg);
+      print_explanations(recognizer::explain(kept, setups));
     }
     if (a->calibrate_by_subject) {
-      if (a->sweep.empty()) throw BisectorError("--calibrate-by subject needs the candidate scales as --sweep");
-      calibrate_by_subject(kept, cfg, a->db, a->sweep);
+      if (a->sweep.empty()) throw BisectorError("--calibrate-by-subject needs the candidate scales as --sweep");
+      print_calibration(recognizer::calibrate_by_subject(kept, a->db, cfg, a->sweep), a->sweep);
     }
-    if (!a->sweep.empty()) {
-      std::cout << fmt::format("\n{:>8} {:>6} {:>8} {:>4} {:>4} {:>4} {:>9} {:>7} {:>6} {:>8}\n", "penalty", "wait",
-                               "scale", "TP", "FP", "FN", "precision", "recall", "F1", "latency");
-      std::vector<double> penalties = a->sweep_penalty, waits = a->sweep_wait;
-      if (penalties.empty()) penalties.push_back(cfg.recognizer.stretch_penalty);
-      if (waits.empty()) waits.push_back(cfg.recognizer.max_wait);
-      for (double penalty : penalties)
-        for (double wait : waits)
-          for (double scale : a->sweep) {
-            PipelineConfig c = cfg;
-            c.recognizer.threshold_scale = scale;
-            c.recognizer.stretch_penalty = penalty;
-            c.recognizer.max_wait = wait;
-            recognizer::OnlineScore sc;
-            Setups setups(a->db, c);
-            for (const auto& r : kept) sc.add(recognizer::score_events(rerun(r, setups), r.truth));
-            sc.finalise();
-            std::cout << fmt::format("{:>8.5f} {:>6.2f} {:>8.3f} {:>4} {:>4} {:>4} {:>9.3f} {:>7.3f} {:>6.3f} {:>7.2f}s\n",
-                                     penalty, wait, scale, sc.tp, sc.fp, sc.fn, sc.precision, sc.recall, sc.f1,
-                                     sc.median_latency);
-          }
-    }
+    if (!a->sweep.empty()) print_sweep(recognizer::sweep(kept, a->db, cfg, a->sweep, a->sweep_penalty, a->sweep_wait));
     if (!a->out.empty()) {
       std::ofstream j(fs::path(a->out) / "summary.json");
       j << fmt::format(
