@@ -1,2 +1,4 @@
 # The eval test asks the viz library whether this build can draw (BISECTOR_WITH_CAIRO).
 target_link_libraries(apps_tests PRIVATE bisector::viz)
+# The info test writes a foreign SQLite file to see it refused.
+target_link_libraries(apps_tests PRIVATE SQLite::SQLite3)
