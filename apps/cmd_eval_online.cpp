@@ -8,6 +8,7 @@
 #include <bisector/replay/session.h>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -159,10 +160,14 @@ void register_eval_online(CLI::App& app) {
         }
       }
       if (events) {
-        for (const auto& e : r.events)
-          events << "{\"session\":\"" << files[i] << "\",\"event\":" << live::event_json(e) << "}\n";
-        for (const auto& p : r.provisional)
-          events << "{\"session\":\"" << files[i] << "\",\"event\":" << live::provisional_json(p) << "}\n";
+        auto write = [&](const std::string& event) {
+          nlohmann::ordered_json j;
+          j["session"] = files[i];
+          j["event"] = nlohmann::ordered_json::parse(event);
+          events << j.dump() << "\n";
+        };
+        for (const auto& e : r.events) write(live::event_json(e));
+        for (const auto& p : r.provisional) write(live::provisional_json(p));
       }
     }
     total.finalise();
@@ -189,12 +194,19 @@ void register_eval_online(CLI::App& app) {
     }
     if (!a->sweep.empty()) print_sweep(recognizer::sweep(kept, a->db, cfg, a->sweep, a->sweep_penalty, a->sweep_wait));
     if (!a->out.empty()) {
-      std::ofstream j(fs::path(a->out) / "summary.json");
-      j << fmt::format(
-          "{{\"sessions\":{},\"tp\":{},\"fp\":{},\"fn\":{},\"precision\":{:.4f},\"recall\":{:.4f},\"f1\":{:.4f},"
-          "\"median_latency_s\":{:.4f},\"early_segments\":{},\"early_right\":{},\"early_rate\":{:.4f}}}\n",
-          files.size(), total.tp, total.fp, total.fn, total.precision, total.recall, total.f1, total.median_latency,
-          early.segments, early.right, early.rate());
+      nlohmann::ordered_json j;
+      j["sessions"] = files.size();
+      j["tp"] = total.tp;
+      j["fp"] = total.fp;
+      j["fn"] = total.fn;
+      j["precision"] = total.precision;
+      j["recall"] = total.recall;
+      j["f1"] = total.f1;
+      j["median_latency_s"] = total.median_latency;
+      j["early_segments"] = early.segments;
+      j["early_right"] = early.right;
+      j["early_rate"] = early.rate();
+      std::ofstream(fs::path(a->out) / "summary.json") << j.dump(2) << "\n";
     }
   });
 }

@@ -2,23 +2,52 @@
 #include <bisector/live/sinks.h>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cmath>
+
 namespace bisector::live {
 
+namespace {
+using Json = nlohmann::ordered_json;
+
+/// To `decimals` places (times to 0.1 ms, scores to 1e-4): what a reader needs, without float
+/// noise. Divided by a power of ten, the double printed is the short decimal.
+double rounded(double x, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  return std::isfinite(x) ? std::round(x * scale) / scale : x;
+}
+
+std::string line(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
+}  // namespace
+
 std::string event_json(const recognizer::InteractionEvent& e) {
-  return fmt::format(
-      "{{\"type\":\"interaction\",\"label\":\"{}\",\"object\":\"{}\",\"start\":{:.4f},\"end\":{:.4f},"
-      "\"emitted_at\":{:.4f},\"distance\":{:.6g},\"score\":{:.4f},\"best_clip\":{},"
-      "\"start_frame\":{},\"end_frame\":{},\"keyframes\":{}}}",
-      e.label, e.object, e.start_time, e.end_time, e.emitted_at, e.distance, e.score, e.best_clip,
-      e.start_frame, e.end_frame, e.keyframes.size());
+  Json j;
+  j["type"] = "interaction";
+  j["label"] = e.label;
+  j["object"] = e.object;
+  j["start"] = rounded(e.start_time, 4);
+  j["end"] = rounded(e.end_time, 4);
+  j["emitted_at"] = rounded(e.emitted_at, 4);
+  j["distance"] = e.distance;
+  j["score"] = rounded(e.score, 4);
+  j["best_clip"] = e.best_clip;
+  j["start_frame"] = e.start_frame;
+  j["end_frame"] = e.end_frame;
+  j["keyframes"] = e.keyframes.size();
+  return line(j);
 }
 
 std::string provisional_json(const recognizer::ProvisionalLabel& p) {
-  return fmt::format("{{\"type\":\"provisional\",\"time\":{:.4f},\"label\":{},\"score\":{:.4f},\"clip\":{}}}",
-                     p.time, p.label.empty() ? "null" : "\"" + p.label + "\"", p.score, p.clip);
+  Json j;
+  j["type"] = "provisional";
+  j["time"] = rounded(p.time, 4);
+  j["label"] = p.label.empty() ? Json(nullptr) : Json(p.label);
+  j["score"] = rounded(p.score, 4);
+  j["clip"] = p.clip;
+  return line(j);
 }
 
 std::string counters_text(const LiveCounters& c) {
@@ -101,24 +130,33 @@ void JsonLinesSink::on_provisional(const recognizer::ProvisionalLabel& p) {
 
 void JsonLinesSink::on_feature(const pipeline::FrameFeature& f) {
   if (!features_) return;
-  std::fprintf(f_,
-               "{\"type\":\"feature\",\"time\":%.4f,\"frame\":%llu,\"valid\":%s,\"ridges\":%d,"
-               "\"ibs_area\":%.5f,\"body_sites\":%d,\"culled\":%d}\n",
-               f.time, static_cast<unsigned long long>(f.frame_no), f.valid ? "true" : "false",
-               f.ibs.ridges, f.ibs.area, f.ibs.body_sites, f.ibs.culled_sites);
+  Json j;
+  j["type"] = "feature";
+  j["time"] = rounded(f.time, 4);
+  j["frame"] = f.frame_no;
+  j["valid"] = f.valid;
+  j["ridges"] = f.ibs.ridges;
+  j["ibs_area"] = rounded(f.ibs.area, 5);
+  j["body_sites"] = f.ibs.body_sites;
+  j["culled"] = f.ibs.culled_sites;
+  std::fprintf(f_, "%s\n", line(j).c_str());
 }
 
 void JsonLinesSink::close(const LiveCounters& c) {
-  std::fprintf(f_,
-               "{\"type\":\"summary\",\"samples\":%llu,\"frames\":%llu,\"features\":%llu,"
-               "\"decimated\":%llu,\"dropped\":%llu,\"keyframes\":%llu,\"events\":%llu,"
-               "\"stream_seconds\":%.3f,\"wall_seconds\":%.3f,\"feature_latency_p50_ms\":%.2f,"
-               "\"feature_latency_p99_ms\":%.2f}\n",
-               static_cast<unsigned long long>(c.samples), static_cast<unsigned long long>(c.frames),
-               static_cast<unsigned long long>(c.features), static_cast<unsigned long long>(c.decimated),
-               static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.keyframes),
-               static_cast<unsigned long long>(c.events), c.stream_seconds, c.wall_seconds,
-               c.feature_latency.p50_ms, c.feature_latency.p99_ms);
+  Json j;
+  j["type"] = "summary";
+  j["samples"] = c.samples;
+  j["frames"] = c.frames;
+  j["features"] = c.features;
+  j["decimated"] = c.decimated;
+  j["dropped"] = c.dropped;
+  j["keyframes"] = c.keyframes;
+  j["events"] = c.events;
+  j["stream_seconds"] = rounded(c.stream_seconds, 3);
+  j["wall_seconds"] = rounded(c.wall_seconds, 3);
+  j["feature_latency_p50_ms"] = rounded(c.feature_latency.p50_ms, 2);
+  j["feature_latency_p99_ms"] = rounded(c.feature_latency.p99_ms, 2);
+  std::fprintf(f_, "%s\n", line(j).c_str());
   std::fflush(f_);
   if (own_) {
     std::fclose(f_);
