@@ -2,6 +2,8 @@
 // (§4.2), or, with --frame, single-frame retrieval (§5.3).
 #include <bisector/recognizer/query.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -26,21 +28,6 @@ struct QueryArgs {
   double rate = -1.0;  // < 0: the rate the database was indexed at (else the config's)
 };
 
-std::string json_str(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\')
-      o += '\\', o += c;
-    else if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      o += b;
-    } else
-      o += c;
-  }
-  return o + "\"";
-}
-
 void run_query(const QueryArgs& a) {
   recognizer::QueryOptions o;
   o.db = a.db;
@@ -55,22 +42,29 @@ void run_query(const QueryArgs& a) {
   o.rate = a.rate;
   const recognizer::QueryResult q = recognizer::run_query(o);
   if (a.json) {
-    std::printf(
-        "{\"query\": %s, \"method\": %s, \"mode\": \"%s\", \"candidates\": %zu, "
-        "\"dtw_evaluations\": %zu, \"results\": [",
-        json_str(q.query).c_str(), json_str(q.method).c_str(), q.mode.c_str(), q.candidates,
-        q.dtw_evaluations);
+    nlohmann::ordered_json j;
+    j["query"] = q.query;
+    j["method"] = q.method;
+    j["mode"] = q.mode;
+    j["candidates"] = q.candidates;
+    j["dtw_evaluations"] = q.dtw_evaluations;
+    j["results"] = nlohmann::ordered_json::array();
     for (const auto& h : q.hits) {
-      std::printf(
-          "%s{\"rank\": %zu, \"clip\": %lld, \"class\": %s, \"object\": %s, "
-          "\"distance\": %.9g, \"session\": %s, \"segment\": %d",
-          h.rank > 1 ? ", " : "", h.rank, static_cast<long long>(h.clip), json_str(h.label).c_str(),
-          json_str(h.object).c_str(), h.distance, json_str(h.session).c_str(), h.segment);
-      if (h.keyframe >= 0)
-        std::printf(", \"keyframe\": %d, \"keyframe_time\": %.4f", h.keyframe, h.keyframe_time);
-      std::printf("}");
+      nlohmann::ordered_json r;
+      r["rank"] = h.rank;
+      r["clip"] = h.clip;
+      r["class"] = h.label;
+      r["object"] = h.object;
+      r["distance"] = h.distance;
+      r["session"] = h.session;
+      r["segment"] = h.segment;
+      if (h.keyframe >= 0) {
+        r["keyframe"] = h.keyframe;
+        r["keyframe_time"] = h.keyframe_time;
+      }
+      j["results"].push_back(std::move(r));
     }
-    std::printf("]}\n");
+    std::printf("%s\n", j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace).c_str());
     return;
   }
   const bool frame_mode = q.mode == "frame";

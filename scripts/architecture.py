@@ -43,7 +43,7 @@ ADAPTERS = {
     "boost/beast": ["monitor/src/beast.h"],
     "boost/asio": ["drivers/src/transport/*", "live/src/*", "monitor/src/server.cpp", "monitor/src/beast.h"],
     "toml++/": ["core/include/bisector/toml_util.h"],
-    "nlohmann/": ["monitor/*", "viz/*", "apps/*", "live/src/sinks.cpp"],
+    "nlohmann/": ["monitor/*", "viz/*", "apps/*", "live/src/sinks.cpp", "synth/src/dataset.cpp"],
     "pybind11/": ["python/*"],
     "CLI/": ["apps/*"],
 }

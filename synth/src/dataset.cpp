@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include <thread>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 namespace bisector::synth {
 
@@ -148,18 +150,6 @@ std::vector<ClipSpec> default_dataset_specs(uint64_t seed, int n, double rate, V
 
 namespace {
 
-std::string json_str(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\';
-    if (static_cast<unsigned char>(ch) < 0x20) {
-      o += fmt::format("\\u{:04x}", static_cast<int>(ch));
-      continue;
-    }
-    o += ch;
-  }
-  return o + "\"";
-}
 
 }  // namespace
 
@@ -183,26 +173,46 @@ std::string manifest_tsv(const std::vector<ManifestRow>& rows) {
 }
 
 std::string manifest_json(const std::vector<ManifestRow>& rows) {
-  std::string out = "{\n  \"generator\": \"bisector synth\",\n  \"clips\": [\n";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const auto& r = rows[i];
+  using Json = nlohmann::ordered_json;
+  // Rounded as the TSV manifest is: the JSON says what the TSV says.
+  auto round_to = [](double x, int decimals) {
+    const double scale = std::pow(10.0, decimals);
+    return std::round(x * scale) / scale;
+  };
+  Json clips = Json::array();
+  for (const auto& r : rows) {
     const ClipSpec& c = r.spec;
-    out += fmt::format(
-        "    {{\"id\": {}, \"file\": {}, \"class\": {}, \"object\": {}, \"variant\": {}, "
-        "\"subject\": {}, \"height\": {:.3f}, \"handedness\": \"{}\", \"build\": {:.3f}, "
-        "\"speed\": {:.3f}, \"amplitude\": {:.3f}, \"approach_deg\": {:.1f}, "
-        "\"approach_dist\": {:.3f}, \"two_hands\": {}, \"squat\": {}, \"support\": \"{}\", "
-        "\"seed\": {}, \"rate\": {:g}, \"duration\": {:.4f}, \"segment\": [{:.4f}, {:.4f}], "
-        "\"samples\": {}, \"penetration_mm\": {:.1f}, \"grip_miss_mm\": {:.1f}, \"plans\": {}}}{}\n",
-        json_str(c.id), json_str(r.file), json_str(std::string(class_label(c.cls))),
-        json_str(c.object), json_str(c.variant), json_str(c.subject.name), c.subject.height,
-        c.subject.left_handed ? "left" : "right", c.subject.build, c.speed, c.amplitude,
-        c.approach_deg, c.approach_dist, c.two_hands ? "true" : "false",
-        c.squat ? "true" : "false", c.on_table ? "table" : "floor", c.seed, c.rate, r.duration,
-        r.segment_start, r.segment_end, r.samples, 1000 * r.max_penetration,
-        1000 * r.max_grip_miss, r.attempts, i + 1 < rows.size() ? "," : "");
+    Json j;
+    j["id"] = c.id;
+    j["file"] = r.file;
+    j["class"] = std::string(class_label(c.cls));
+    j["object"] = c.object;
+    j["variant"] = c.variant;
+    j["subject"] = c.subject.name;
+    j["height"] = round_to(c.subject.height, 3);
+    j["handedness"] = c.subject.left_handed ? "left" : "right";
+    j["build"] = round_to(c.subject.build, 3);
+    j["speed"] = round_to(c.speed, 3);
+    j["amplitude"] = round_to(c.amplitude, 3);
+    j["approach_deg"] = round_to(c.approach_deg, 1);
+    j["approach_dist"] = round_to(c.approach_dist, 3);
+    j["two_hands"] = c.two_hands;
+    j["squat"] = c.squat;
+    j["support"] = c.on_table ? "table" : "floor";
+    j["seed"] = c.seed;
+    j["rate"] = c.rate;
+    j["duration"] = round_to(r.duration, 4);
+    j["segment"] = {round_to(r.segment_start, 4), round_to(r.segment_end, 4)};
+    j["samples"] = r.samples;
+    j["penetration_mm"] = round_to(1000 * r.max_penetration, 1);
+    j["grip_miss_mm"] = round_to(1000 * r.max_grip_miss, 1);
+    j["plans"] = r.attempts;
+    clips.push_back(std::move(j));
   }
-  return out + "  ]\n}\n";
+  Json doc;
+  doc["generator"] = "bisector synth";
+  doc["clips"] = std::move(clips);
+  return doc.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
 }
 
 namespace {
