@@ -76,6 +76,134 @@ void print_sweep(const std::vector<recognizer::SweepRow>& rows) {
   }
 }
 
+
+/// One session replayed through the live pipeline: its events scored, printed, written.
+struct SessionRun {
+  live::OnlineRunResult result;
+  recognizer::OnlineScore score;
+  recognizer::EarlyScore early;
+};
+
+SessionRun replay_session(const EvalOnlineArgs& a, const PipelineConfig& cfg, const std::string& file, bool keep) {
+  live::OnlineRunOptions o;
+  o.source = "replay:" + file + "?factor=0";
+  o.db_path = a.db;
+  o.cfg = cfg;
+  o.console = false;
+  o.log_to_db = false;
+  o.object = a.object;
+  o.keep_features = keep;
+  o.handle_signals = false;
+  SessionRun r{live::run_online(o), {}, {}};
+  r.score = recognizer::score_events(r.result.events, r.result.truth);
+  r.early = recognizer::score_early(r.result.provisional, r.result.truth, 0.5);
+  return r;
+}
+
+void print_session(const SessionRun& s, bool verbose) {
+  if (!verbose) return;
+  for (const auto& t : s.result.truth)
+    std::cout << fmt::format("    true  {:<10} {:7.2f}-{:7.2f}\n", t.label, t.start, t.end);
+  for (size_t e = 0; e < s.result.events.size(); ++e) {
+    const auto& ev = s.result.events[e];
+    std::cout << fmt::format("    event {:<10} {:7.2f}-{:7.2f} at {:7.2f} score {:.3f} clip {} {}\n", ev.label,
+                             ev.start_time, ev.end_time, ev.emitted_at, ev.score, ev.best_clip,
+                             s.score.event_match[e] >= 0 ? "ok" : "FALSE");
+  }
+}
+
+void write_events(std::ofstream& out, const std::string& file, const SessionRun& s) {
+  auto write = [&](const std::string& event) {
+    nlohmann::ordered_json j;
+    j["session"] = file;
+    j["event"] = nlohmann::ordered_json::parse(event);
+    out << j.dump() << "\n";
+  };
+  for (const auto& e : s.result.events) write(live::event_json(e));
+  for (const auto& p : s.result.provisional) write(live::provisional_json(p));
+}
+
+void print_totals(const recognizer::OnlineScore& total, const recognizer::EarlyScore& early, size_t sessions,
+                  double stream, double wall) {
+  std::cout << fmt::format("\n{:<10} {:>4} {:>4} {:>4} {:>12}\n", "class", "TP", "FP", "FN", "half-way");
+  for (const auto& [k, v] : total.per_class) {
+    const auto it = early.per_class.find(k);
+    const std::string hw =
+        it == early.per_class.end() ? "-" : fmt::format("{}/{}", it->second.tp, it->second.tp + it->second.fn);
+    std::cout << fmt::format("{:<10} {:>4} {:>4} {:>4} {:>12}\n", k, v.tp, v.fp, v.fn, hw);
+  }
+  std::cout << fmt::format(
+      "\nsegments: precision {:.3f}  recall {:.3f}  F1 {:.3f}  median latency {:.3f} s  ({} sessions, "
+      "{:.0f} s replayed in {:.1f} s)\n",
+      total.precision, total.recall, total.f1, total.median_latency, sessions, stream, wall);
+  std::cout << fmt::format("early recognition: the provisional label is right at half-way through {} of {} true "
+                           "segments ({:.3f})\n",
+                           early.right, early.segments, early.rate());
+}
+
+void write_summary(const std::string& path, const recognizer::OnlineScore& total, const recognizer::EarlyScore& early,
+                   size_t sessions) {
+  nlohmann::ordered_json j;
+  j["sessions"] = sessions;
+  j["tp"] = total.tp;
+  j["fp"] = total.fp;
+  j["fn"] = total.fn;
+  j["precision"] = total.precision;
+  j["recall"] = total.recall;
+  j["f1"] = total.f1;
+  j["median_latency_s"] = total.median_latency;
+  j["early_segments"] = early.segments;
+  j["early_right"] = early.right;
+  j["early_rate"] = early.rate();
+  std::ofstream(path) << j.dump(2) << "\n";
+}
+
+void run_eval_online(const EvalOnlineArgs& a) {
+  namespace fs = std::filesystem;
+  const std::vector<std::string> files = session_files(a.sessions, "eval-online");
+  PipelineConfig cfg = config_or_default(a.config);
+  if (a.feature_rate > 0) cfg.live.feature_rate = a.feature_rate;
+  if (a.threshold_scale > 0) cfg.recognizer.threshold_scale = a.threshold_scale;
+  if (a.calibrate_by_subject && a.sweep.empty())
+    throw BisectorError("--calibrate-by-subject needs the candidate scales as --sweep");
+  const bool keep = !a.sweep.empty() || a.explain || a.calibrate_by_subject;
+  recognizer::OnlineScore total;
+  recognizer::EarlyScore early;
+  std::ofstream events;
+  if (!a.out.empty()) {
+    fs::create_directories(a.out);
+    events.open(fs::path(a.out) / "events.jsonl");
+  }
+  double stream = 0, wall = 0;
+  std::vector<recognizer::ReplayedSession> kept;
+  for (size_t i = 0; i < files.size(); ++i) {
+    SessionRun s = replay_session(a, cfg, files[i], keep);
+    total.add(s.score);
+    early.add(s.early);
+    stream += s.result.counters.stream_seconds;
+    wall += s.result.counters.wall_seconds;
+    std::cout << fmt::format("[{}/{}] {}: {} events, {} true segments, TP {} FP {} FN {}, right at half-way {}/{}\n",
+                             i + 1, files.size(), fs::path(files[i]).filename().string(), s.result.events.size(),
+                             s.result.truth.size(), s.score.tp, s.score.fp, s.score.fn, s.early.right,
+                             s.early.segments)
+              << std::flush;
+    print_session(s, a.verbose);
+    if (events) write_events(events, files[i], s);
+    if (keep)
+      kept.push_back({files[i], session_subject(files[i]), s.result.object, std::move(s.result.features),
+                      s.result.truth});
+  }
+  total.finalise();
+  print_totals(total, early, files.size(), stream, wall);
+  if (a.explain) {
+    recognizer::SetupCache setups(a.db, cfg);
+    print_explanations(recognizer::explain(kept, setups));
+  }
+  if (a.calibrate_by_subject) print_calibration(recognizer::calibrate_by_subject(kept, a.db, cfg, a.sweep), a.sweep);
+  if (!a.sweep.empty()) print_sweep(recognizer::sweep(kept, a.db, cfg, a.sweep, a.sweep_penalty, a.sweep_wait));
+  if (!a.out.empty()) write_summary((fs::path(a.out) / "summary.json").string(), total, early, files.size());
+}
+
 }  // namespace
 
 void register_eval_online(CLI::App& app) {
@@ -112,103 +240,7 @@ void register_eval_online(CLI::App& app) {
                 "For every true segment, the best aligned distance of each class's templates over "
                 "the stream's frames inside it (+-0.5 s), against the class threshold (why a "
                 "segment was missed or confused)");
-  cmd->callback([a] {
-    namespace fs = std::filesystem;
-    const std::vector<std::string> files = session_files(a->sessions, "eval-online");
-    PipelineConfig cfg = config_or_default(a->config);
-    if (a->feature_rate > 0) cfg.live.feature_rate = a->feature_rate;
-    if (a->threshold_scale > 0) cfg.recognizer.threshold_scale = a->threshold_scale;
-    recognizer::OnlineScore total;
-    recognizer::EarlyScore early;
-    std::ofstream events;
-    if (!a->out.empty()) {
-      fs::create_directories(a->out);
-      events.open(fs::path(a->out) / "events.jsonl");
-    }
-    double stream = 0, wall = 0;
-    std::vector<recognizer::ReplayedSession> kept;
-    for (size_t i = 0; i < files.size(); ++i) {
-      live::OnlineRunOptions o;
-      o.source = "replay:" + files[i] + "?factor=0";
-      o.db_path = a->db;
-      o.cfg = cfg;
-      o.console = false;
-      o.log_to_db = false;
-      o.object = a->object;
-      o.keep_features = !a->sweep.empty() || a->explain || a->calibrate_by_subject;
-      o.handle_signals = false;
-      auto r = live::run_online(o);
-      if (o.keep_features)
-        kept.push_back({files[i], session_subject(files[i]), r.object, std::move(r.features), r.truth});
-      auto s = recognizer::score_events(r.events, r.truth);
-      total.add(s);
-      const auto es = recognizer::score_early(r.provisional, r.truth, 0.5);
-      early.add(es);
-      stream += r.counters.stream_seconds;
-      wall += r.counters.wall_seconds;
-      std::cout << fmt::format("[{}/{}] {}: {} events, {} true segments, TP {} FP {} FN {}, right at half-way {}/{}\n",
-                               i + 1, files.size(), fs::path(files[i]).filename().string(), r.events.size(),
-                               r.truth.size(), s.tp, s.fp, s.fn, es.right, es.segments)
-                << std::flush;
-      if (a->verbose) {
-        for (const auto& t : r.truth) std::cout << fmt::format("    true  {:<10} {:7.2f}-{:7.2f}\n", t.label, t.start, t.end);
-        for (size_t e = 0; e < r.events.size(); ++e) {
-          const auto& ev = r.events[e];
-          std::cout << fmt::format("    event {:<10} {:7.2f}-{:7.2f} at {:7.2f} score {:.3f} clip {} {}\n", ev.label,
-                                   ev.start_time, ev.end_time, ev.emitted_at, ev.score, ev.best_clip,
-                                   s.event_match[e] >= 0 ? "ok" : "FALSE");
-        }
-      }
-      if (events) {
-        auto write = [&](const std::string& event) {
-          nlohmann::ordered_json j;
-          j["session"] = files[i];
-          j["event"] = nlohmann::ordered_json::parse(event);
-          events << j.dump() << "\n";
-        };
-        for (const auto& e : r.events) write(live::event_json(e));
-        for (const auto& p : r.provisional) write(live::provisional_json(p));
-      }
-    }
-    total.finalise();
-    std::cout << fmt::format("\n{:<10} {:>4} {:>4} {:>4} {:>12}\n", "class", "TP", "FP", "FN", "half-way");
-    for (const auto& [k, v] : total.per_class) {
-      const auto it = early.per_class.find(k);
-      const std::string hw = it == early.per_class.end() ? "-" : fmt::format("{}/{}", it->second.tp, it->second.tp + it->second.fn);
-      std::cout << fmt::format("{:<10} {:>4} {:>4} {:>4} {:>12}\n", k, v.tp, v.fp, v.fn, hw);
-    }
-    std::cout << fmt::format(
-        "\nsegments: precision {:.3f}  recall {:.3f}  F1 {:.3f}  median latency {:.3f} s  ({} sessions, "
-        "{:.0f} s replayed in {:.1f} s)\n",
-        total.precision, total.recall, total.f1, total.median_latency, files.size(), stream, wall);
-    std::cout << fmt::format("early recognition: the provisional label is right at half-way through {} of {} true "
-                             "segments ({:.3f})\n",
-                             early.right, early.segments, early.rate());
-    if (a->explain) {
-      recognizer::SetupCache setups(a->db, cfg);
-      print_explanations(recognizer::explain(kept, setups));
-    }
-    if (a->calibrate_by_subject) {
-      if (a->sweep.empty()) throw BisectorError("--calibrate-by-subject needs the candidate scales as --sweep");
-      print_calibration(recognizer::calibrate_by_subject(kept, a->db, cfg, a->sweep), a->sweep);
-    }
-    if (!a->sweep.empty()) print_sweep(recognizer::sweep(kept, a->db, cfg, a->sweep, a->sweep_penalty, a->sweep_wait));
-    if (!a->out.empty()) {
-      nlohmann::ordered_json j;
-      j["sessions"] = files.size();
-      j["tp"] = total.tp;
-      j["fp"] = total.fp;
-      j["fn"] = total.fn;
-      j["precision"] = total.precision;
-      j["recall"] = total.recall;
-      j["f1"] = total.f1;
-      j["median_latency_s"] = total.median_latency;
-      j["early_segments"] = early.segments;
-      j["early_right"] = early.right;
-      j["early_rate"] = early.rate();
-      std::ofstream(fs::path(a->out) / "summary.json") << j.dump(2) << "\n";
-    }
-  });
+  cmd->callback([a] { run_eval_online(*a); });
 }
 
 }  // namespace bisector::apps
