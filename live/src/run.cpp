@@ -1,9 +1,9 @@
 // Wiring a source, the database and the sinks into one live run.
 #include <bisector/live/run.h>
 
-#include <bisector/recognizer/online_setup.h>
 #include <bisector/live/sinks.h>
 #include <bisector/live/sources.h>
+#include <bisector/recognizer/online_setup.h>
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -14,6 +14,66 @@
 
 namespace bisector::live {
 
+namespace {
+
+/// The rig: the given file's, else the source's own (a replayed session's), else the default.
+RigConfig rig_of(const OnlineRunOptions& opts, const drivers::Source& source) {
+  if (!opts.rig_path.empty()) {
+    auto r = load_rig(opts.rig_path);
+    if (!r) throw BisectorError(r.error());
+    return *r;
+  }
+  if (auto r = source.rig()) return *r;
+  return default_rig();
+}
+
+/// The recognizer from the database (templates of the rig's object unless told otherwise);
+/// none without a database. Records what it was built from in `result`.
+std::optional<recognizer::OnlineRecognizer> recognizer_of(const OnlineRunOptions& opts, const RigConfig& rig,
+                                                         OnlineRunResult& result) {
+  if (opts.db_path.empty()) return std::nullopt;
+  std::string object = opts.object;
+  if (object.empty() && rig.object) object = rig.object->name;
+  if (object == "*") object.clear();
+  auto setup = recognizer::load_recognizer(opts.db_path, opts.cfg, object);
+  if (!setup) throw BisectorError(setup.error());
+  result.thresholds = setup->thresholds;
+  result.threshold_origin = setup->threshold_origin;
+  result.templates = setup->templates.size();
+  result.object = setup->object;
+  recognizer::RecognizerOptions ro = recognizer::recognizer_options(opts.cfg);
+  ro.emit_other = opts.recognizer.emit_other;
+  return recognizer::OnlineRecognizer(std::move(setup->templates), setup->thresholds, opts.cfg, ro);
+}
+
+/// Ctrl-C and SIGTERM end the stream while it runs; every stage then drains and the files
+/// close cleanly. Gone (its thread joined) when destroyed.
+class SignalStop {
+ public:
+  explicit SignalStop(OnlinePipeline& pipeline) : signals_(io_, SIGINT, SIGTERM) {
+    signals_.async_wait([&pipeline](const boost::system::error_code& ec, int sig) {
+      if (ec) return;
+      spdlog::warn("signal {}: stopping, draining the pipeline", sig);
+      pipeline.stop();
+    });
+    thread_ = std::thread([this] { io_.run(); });
+  }
+  ~SignalStop() {
+    signals_.cancel();
+    io_.stop();
+    thread_.join();
+  }
+  SignalStop(const SignalStop&) = delete;
+  SignalStop& operator=(const SignalStop&) = delete;
+
+ private:
+  boost::asio::io_context io_;
+  boost::asio::signal_set signals_;
+  std::thread thread_;
+};
+
+}  // namespace
+
 OnlineRunResult run_online(const OnlineRunOptions& opts) {
   auto src = open_source(opts.source);
   if (!src) throw BisectorError(src.error());
@@ -21,39 +81,14 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
 
   OnlineRunResult result;
   result.source_description = source.describe();
-  RigConfig rig;
-  if (!opts.rig_path.empty()) {
-    auto r = load_rig(opts.rig_path);
-    if (!r) throw BisectorError(r.error());
-    rig = *r;
-  } else if (auto r = source.rig()) {
-    rig = *r;
-  } else {
-    rig = default_rig();
-  }
+  const RigConfig rig = rig_of(opts, source);
   for (const auto& a : source.stream_info().labels) result.truth.push_back({a.label, a.start, a.end});
-
-  std::optional<recognizer::OnlineRecognizer> rec;
-  if (!opts.db_path.empty()) {
-    std::string object = opts.object;
-    if (object.empty() && rig.object) object = rig.object->name;
-    if (object == "*") object.clear();
-    auto setup = recognizer::load_recognizer(opts.db_path, opts.cfg, object);
-    if (!setup) throw BisectorError(setup.error());
-    result.thresholds = setup->thresholds;
-    result.threshold_origin = setup->threshold_origin;
-    result.templates = setup->templates.size();
-    result.object = setup->object;
-    recognizer::RecognizerOptions ro = recognizer::recognizer_options(opts.cfg);
-    ro.emit_other = opts.recognizer.emit_other;
-    rec.emplace(std::move(setup->templates), setup->thresholds, opts.cfg, ro);
-  }
 
   LiveOptions lo;
   lo.cfg = opts.cfg;
   lo.recognizer = opts.recognizer;
   lo.record_path = opts.record_path;
-  OnlinePipeline pipeline(source, rig, std::move(rec), lo);
+  OnlinePipeline pipeline(source, rig, recognizer_of(opts, rig, result), lo);
 
   CollectSink collect(opts.keep_features);
   pipeline.add_sink(&collect);
@@ -70,34 +105,11 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   }
   for (EventSink* sink : opts.sinks) pipeline.add_sink(sink);
   if (opts.on_start) opts.on_start(pipeline);
-
-  // Ctrl-C and SIGTERM end the stream; every stage then drains and the files close cleanly.
-  std::optional<boost::asio::io_context> io;
-  std::optional<boost::asio::signal_set> signals;
-  std::thread signal_thread;
-  if (opts.handle_signals) {
-    io.emplace();
-    signals.emplace(*io, SIGINT, SIGTERM);
-    signals->async_wait([&](const boost::system::error_code& ec, int sig) {
-      if (ec) return;
-      spdlog::warn("signal {}: stopping, draining the pipeline", sig);
-      pipeline.stop();
-    });
-    signal_thread = std::thread([&] { io->run(); });
-  }
-  auto finish_signals = [&] {
-    if (!opts.handle_signals) return;
-    signals->cancel();
-    io->stop();
-    signal_thread.join();
-  };
-  try {
+  {
+    std::optional<SignalStop> signals;
+    if (opts.handle_signals) signals.emplace(pipeline);
     result.counters = pipeline.run();
-  } catch (...) {
-    finish_signals();
-    throw;
   }
-  finish_signals();
   result.events = std::move(collect.events);
   result.provisional = std::move(collect.provisional);
   result.features = std::move(collect.features);
