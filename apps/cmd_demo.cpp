@@ -49,49 +49,46 @@ void run_self(const std::string& args) {
   if (rc != 0) throw BisectorError("step failed (exit " + std::to_string(rc) + "): bisector " + args);
 }
 
-int demo(const DemoArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const fs::path dir = fs::absolute(a.dir);
-  fs::create_directories(dir);
-  const fs::path dataset = dir / "dataset";
-  const fs::path db = dir / "interactions.db";
-  const fs::path cont = dir / "continuous";
-
+/// Step 1: the labelled synthetic dataset, unless an earlier run made it.
+void make_dataset(const DemoArgs& a, const fs::path& dataset) {
   std::cout << "== 1. labelled synthetic dataset (" << a.clips << " clips at " << a.rate << " Hz) in " << dataset << "\n";
-  if (!fs::exists(dataset / "manifest.tsv")) {
-    synth::DatasetOptions d;
-    d.seed = a.seed;
-    d.clips = a.clips;
-    d.rate = a.rate;
-    auto rep = synth::generate_dataset(dataset.string(), d, [](int done, int total) {
-      if (done == total || done % 20 == 0) std::cout << "  generated " << done << "/" << total << "\n" << std::flush;
-    });
-    std::cout << fmt::format("  {} clips, {:.0f} s of motion\n", rep.rows.size(), rep.session_seconds);
-  } else {
+  if (fs::exists(dataset / "manifest.tsv")) {
     std::cout << "  (already there)\n";
+    return;
   }
+  synth::DatasetOptions d;
+  d.seed = a.seed;
+  d.clips = a.clips;
+  d.rate = a.rate;
+  auto rep = synth::generate_dataset(dataset.string(), d, [](int done, int total) {
+    if (done == total || done % 20 == 0) std::cout << "  generated " << done << "/" << total << "\n" << std::flush;
+  });
+  std::cout << fmt::format("  {} clips, {:.0f} s of motion\n", rep.rows.size(), rep.session_seconds);
+}
 
+/// Step 2: the interaction database of the demo object's clips (from the manifest: id, file,
+/// class, object, ...).
+void make_database(const DemoArgs& a, const fs::path& dataset, const fs::path& db) {
   std::cout << "== 2. interaction database " << db << "\n";
-  // The clips of the demo's object, from the manifest (id, file, class, object, ...).
   std::string inputs;
-  {
-    std::ifstream man(dataset / "manifest.tsv");
-    std::string line;
-    int n = 0;
-    while (std::getline(man, line)) {
-      std::vector<std::string> col;
-      std::stringstream ss(line);
-      for (std::string c; std::getline(ss, c, '\t');) col.push_back(c);
-      if (col.size() > 3 && col[3] == a.object) {
-        inputs += " '" + (dataset / col[1]).string() + "'";
-        ++n;
-      }
+  std::ifstream man(dataset / "manifest.tsv");
+  int n = 0;
+  for (std::string line; std::getline(man, line);) {
+    std::vector<std::string> col;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, '\t');) col.push_back(c);
+    if (col.size() > 3 && col[3] == a.object) {
+      inputs += " '" + (dataset / col[1]).string() + "'";
+      ++n;
     }
-    if (n == 0) throw BisectorError("the dataset has no clips of the object '" + a.object + "'");
-    std::cout << fmt::format("  {} clips of the object '{}'\n", n, a.object);
   }
+  if (n == 0) throw BisectorError("the dataset has no clips of the object '" + a.object + "'");
+  std::cout << fmt::format("  {} clips of the object '{}'\n", n, a.object);
   run_self("index" + inputs + " -o '" + db.string() + "' --methods multi_pfh --rate " + fmt::format("{}", a.feature_rate));
+}
 
+/// Step 3: the continuous session (the first of an earlier run's, or a new one).
+std::string make_session(const DemoArgs& a, const fs::path& cont) {
   std::cout << "== 3. a continuous session with " << a.interactions << " interactions\n";
   std::vector<std::string> files;
   if (fs::exists(cont))
@@ -108,23 +105,12 @@ int demo(const DemoArgs& a) {
   }
   if (files.empty()) throw BisectorError("no continuous session was generated in " + cont.string());
   std::sort(files.begin(), files.end());
-  const std::string session = files.front();
-  run_self("info '" + session + "'");
+  run_self("info '" + files.front() + "'");
+  return files.front();
+}
 
-  std::cout << "== 4. live pipeline: replaying " << (a.fast ? "as fast as possible" : "in real time")
-            << " (features at " << a.feature_rate << " Hz)\n" << std::flush;
-  live::OnlineRunOptions o;
-  o.source = "replay:" + session + "?factor=" + (a.fast ? "0" : "1");
-  o.db_path = db.string();
-  o.cfg = default_pipeline_config();
-  o.cfg.live.feature_rate = a.feature_rate;
-  std::unique_ptr<monitor::LiveMonitor> mon;
-  if (!a.monitor.empty()) {
-    mon = monitor::start_live_monitor(a.monitor, a.monitor_token_file, o.source, {}, o.cfg, "demo");
-    o.sinks.push_back(mon.get());
-  }
-  auto r = live::run_online(o);
-
+/// Step 5: each true segment recognised or missed, the false alarms, the scores.
+void print_comparison(const live::OnlineRunResult& r) {
   std::cout << "\n== 5. recognised vs true segments\n";
   auto s = recognizer::score_events(r.events, r.truth);
   for (size_t t = 0; t < r.truth.size(); ++t) {
@@ -149,6 +135,31 @@ int demo(const DemoArgs& a) {
   std::cout << fmt::format("\nprecision {:.2f}  recall {:.2f}  F1 {:.2f}  median latency {:.2f} s  ({} templates, thresholds {})\n",
                            s.precision, s.recall, s.f1, s.median_latency, r.templates, r.threshold_origin);
   std::cout << live::counters_text(r.counters) << "\n";
+}
+
+int demo(const DemoArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const fs::path dir = fs::absolute(a.dir);
+  fs::create_directories(dir);
+  const fs::path dataset = dir / "dataset";
+  const fs::path db = dir / "interactions.db";
+  make_dataset(a, dataset);
+  make_database(a, dataset, db);
+  const std::string session = make_session(a, dir / "continuous");
+
+  std::cout << "== 4. live pipeline: replaying " << (a.fast ? "as fast as possible" : "in real time")
+            << " (features at " << a.feature_rate << " Hz)\n" << std::flush;
+  live::OnlineRunOptions o;
+  o.source = "replay:" + session + "?factor=" + (a.fast ? "0" : "1");
+  o.db_path = db.string();
+  o.cfg = default_pipeline_config();
+  o.cfg.live.feature_rate = a.feature_rate;
+  std::unique_ptr<monitor::LiveMonitor> mon;
+  if (!a.monitor.empty()) {
+    mon = monitor::start_live_monitor(a.monitor, a.monitor_token_file, o.source, {}, o.cfg, "demo");
+    o.sinks.push_back(mon.get());
+  }
+  print_comparison(live::run_online(o));
   std::cout << fmt::format("the interaction log is in {} (bisector db list-log --db '{}')\n", db.string(), db.string());
   std::cout << fmt::format("demo took {:.0f} s\n",
                            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
