@@ -24,16 +24,91 @@ void print_offset(uint16_t sensor, const std::string& on, const Pose& offset, si
       sensor, on.c_str(), p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z(), samples, spread * 1000);
 }
 
+struct CalibrateArgs {
+  std::string source, pose = "n", rig_in, out;
+  double seconds = 3.0, settle = 0.5;
+  bool fit_lengths = false, object_only = false;
+  std::vector<double> object_pose;
+};
+
+/// The samples of the still pose: `settle` s skipped, then `seconds` s kept (source events
+/// reported as they come).
+std::vector<SensorSample> read_still(drivers::Source& s, double settle, double seconds) {
+  std::vector<SensorSample> kept;
+  std::optional<double> t0;
+  bool done = false;
+  while (!done) {
+    drivers::SampleBatch b;
+    const auto st = s.read(b, std::chrono::milliseconds(200));
+    for (const auto& e : b.events)
+      std::fprintf(stderr, "calibrate: %s: %s\n", std::string(drivers::event_kind_name(e.kind)).c_str(),
+                   e.message.c_str());
+    for (const auto& x : b.samples) {
+      if (!t0) t0 = x.host_time;
+      const double t = x.host_time - *t0;
+      if (t >= settle + seconds)
+        done = true;
+      else if (t >= settle)
+        kept.push_back(x);
+    }
+    if (st == drivers::ReadStatus::end) break;
+  }
+  s.stop();
+  return kept;
+}
+
+void print_calibration(const drivers::CalibrationResult& res, const CalibrateArgs& o) {
+  for (const auto& w : res.warnings) std::fprintf(stderr, "calibrate: warning: %s\n", w.c_str());
+  if (!o.object_only)
+    std::printf("heading %.1f deg, pelvis at (%.3f, %.3f, %.3f) m\n", res.heading * 57.29578, res.pelvis.x(),
+                res.pelvis.y(), res.pelvis.z());
+  for (const auto& sc : res.sensors)
+    print_offset(sc.sensor, std::string(bone_name(sc.bone)), sc.sensor_in_bone, sc.samples, sc.spread);
+  for (const auto& oc : res.object_sensors)
+    print_offset(oc.sensor, "object " + res.rig.object->name, oc.sensor_in_object, oc.samples, oc.spread);
+  if (o.fit_lengths)
+    for (int i = 0; i < kBoneCount; ++i)
+      std::printf("length %-16s %.3f m\n", std::string(kBoneNames[i]).c_str(), res.rig.bones[i].length);
+}
+
+void run_calibrate(const CalibrateArgs& o) {
+  auto src = live::open_source(o.source);
+  if (!src.ok()) throw BisectorError(src.error());
+  drivers::Source& s = **src;
+  RigConfig rig;
+  if (!o.rig_in.empty()) {
+    auto r = load_rig(o.rig_in);
+    if (!r.ok()) throw BisectorError(r.error());
+    rig = *r;
+  } else if (auto r = s.rig()) {
+    rig = *r;
+  } else {
+    rig = default_rig();
+  }
+  std::fprintf(stderr, "calibrate: reading %s; hold the %s-pose for %.1f s...\n", s.describe().c_str(),
+               o.pose == "t" ? "T" : "N", o.settle + o.seconds);
+  const std::vector<SensorSample> kept = read_still(s, o.settle, o.seconds);
+  drivers::CalibrationOptions co;
+  co.pose = o.pose == "t" ? drivers::CalibrationPose::t_pose : drivers::CalibrationPose::n_pose;
+  co.fit_lengths = o.fit_lengths;
+  co.object_only = o.object_only;
+  if (!o.object_pose.empty()) {
+    const auto& v = o.object_pose;
+    co.object_pose = drivers::object_rest_pose({v[0], v[1], v[2]}, v[3] * M_PI / 180.0);
+  }
+  auto res = drivers::calibrate_rig(kept, rig, co);
+  if (!res.ok()) throw BisectorError(res.error());
+  print_calibration(*res, o);
+  std::ofstream out(o.out);
+  if (!out) throw BisectorError(Error{"cannot write", o.out, {}, {}});
+  out << rig_to_toml(res->rig);
+  std::fprintf(stderr, "calibrate: wrote %s\n", o.out.c_str());
+}
+
 }  // namespace
 
 void register_calibrate(CLI::App& app) {
-  struct Opts {
-    std::string source, pose = "n", rig_in, out;
-    double seconds = 3.0, settle = 0.5;
-    bool fit_lengths = false, object_only = false;
-    std::vector<double> object_pose;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<CalibrateArgs>();
   CLI::App* c = app.add_subcommand(
       "calibrate",
       "Compute each sensor's offset to its bone: the subject stands still in a known pose "
@@ -70,71 +145,7 @@ void register_calibrate(CLI::App& app) {
               "Calibrate only the object sensors (no subject in the pose)")
       ->needs(object_pose);
   c->add_option("-o,--output", o->out, "Rig file (TOML) to write")->required();
-  c->callback([o] {
-    auto src = live::open_source(o->source);
-    if (!src.ok()) throw BisectorError(src.error());
-    drivers::Source& s = **src;
-    RigConfig rig;
-    if (!o->rig_in.empty()) {
-      auto r = load_rig(o->rig_in);
-      if (!r.ok()) throw BisectorError(r.error());
-      rig = *r;
-    } else if (auto r = s.rig()) {
-      rig = *r;
-    } else {
-      rig = default_rig();
-    }
-    std::fprintf(stderr, "calibrate: reading %s; hold the %s-pose for %.1f s...\n",
-                 s.describe().c_str(), o->pose == "t" ? "T" : "N", o->settle + o->seconds);
-    std::vector<SensorSample> kept;
-    std::optional<double> t0;
-    bool done = false;
-    while (!done) {
-      drivers::SampleBatch b;
-      const auto st = s.read(b, std::chrono::milliseconds(200));
-      for (const auto& e : b.events)
-        std::fprintf(stderr, "calibrate: %s: %s\n",
-                     std::string(drivers::event_kind_name(e.kind)).c_str(), e.message.c_str());
-      for (const auto& x : b.samples) {
-        if (!t0) t0 = x.host_time;
-        const double t = x.host_time - *t0;
-        if (t >= o->settle + o->seconds)
-          done = true;
-        else if (t >= o->settle)
-          kept.push_back(x);
-      }
-      if (st == drivers::ReadStatus::end) break;
-    }
-    s.stop();
-    drivers::CalibrationOptions co;
-    co.pose = o->pose == "t" ? drivers::CalibrationPose::t_pose : drivers::CalibrationPose::n_pose;
-    co.fit_lengths = o->fit_lengths;
-    co.object_only = o->object_only;
-    if (!o->object_pose.empty()) {
-      const auto& v = o->object_pose;
-      co.object_pose = drivers::object_rest_pose({v[0], v[1], v[2]}, v[3] * M_PI / 180.0);
-    }
-    auto res = drivers::calibrate_rig(kept, rig, co);
-    if (!res.ok()) throw BisectorError(res.error());
-    for (const auto& w : res->warnings) std::fprintf(stderr, "calibrate: warning: %s\n", w.c_str());
-    if (!o->object_only)
-      std::printf("heading %.1f deg, pelvis at (%.3f, %.3f, %.3f) m\n", res->heading * 57.29578,
-                  res->pelvis.x(), res->pelvis.y(), res->pelvis.z());
-    for (const auto& sc : res->sensors)
-      print_offset(sc.sensor, std::string(bone_name(sc.bone)), sc.sensor_in_bone, sc.samples,
-                   sc.spread);
-    for (const auto& oc : res->object_sensors)
-      print_offset(oc.sensor, "object " + res->rig.object->name, oc.sensor_in_object, oc.samples,
-                   oc.spread);
-    if (o->fit_lengths)
-      for (int i = 0; i < kBoneCount; ++i)
-        std::printf("length %-16s %.3f m\n", std::string(kBoneNames[i]).c_str(),
-                    res->rig.bones[i].length);
-    std::ofstream out(o->out);
-    if (!out) throw BisectorError(Error{"cannot write", o->out, {}, {}});
-    out << rig_to_toml(res->rig);
-    std::fprintf(stderr, "calibrate: wrote %s\n", o->out.c_str());
-  });
+  c->callback([o] { run_calibrate(*o); });
 }
 
 }  // namespace bisector::apps
