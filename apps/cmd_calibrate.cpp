@@ -75,16 +75,7 @@ void run_calibrate(const CalibrateArgs& o) {
   auto src = live::open_source(o.source);
   if (!src.ok()) throw BisectorError(src.error());
   drivers::Source& s = **src;
-  RigConfig rig;
-  if (!o.rig_in.empty()) {
-    auto r = load_rig(o.rig_in);
-    if (!r.ok()) throw BisectorError(r.error());
-    rig = *r;
-  } else if (auto r = s.rig()) {
-    rig = *r;
-  } else {
-    rig = default_rig();
-  }
+  const RigConfig rig = live::rig_for(o.rig_in, s);
   std::fprintf(stderr, "calibrate: reading %s; hold the %s-pose for %.1f s...\n", s.describe().c_str(),
                o.pose == "t" ? "T" : "N", o.settle + o.seconds);
   const std::vector<SensorSample> kept = read_still(s, o.settle, o.seconds);

@@ -69,16 +69,7 @@ void run_record(const RecordArgs& a) {
   if (!opened.ok()) throw BisectorError(opened.error());
   std::unique_ptr<drivers::Source> src = std::move(opened.value());
 
-  RigConfig rig;
-  if (!a.rig_path.empty()) {
-    auto r = load_rig(a.rig_path);
-    if (!r.ok()) throw BisectorError(r.error());
-    rig = std::move(r.value());
-  } else if (auto r = src->rig()) {
-    rig = std::move(*r);
-  } else {
-    rig = default_rig();
-  }
+  const RigConfig rig = live::rig_for(a.rig_path, *src);
   // A copy of a recording keeps its metadata (subject, object, notes, generator parameters).
   const drivers::StreamInfo info = src->stream_info();
   replay::SessionMetadata meta{info.subject, info.object, info.notes, 0.0, info.extra};

@@ -16,17 +16,6 @@ namespace bisector::live {
 
 namespace {
 
-/// The rig: the given file's, else the source's own (a replayed session's), else the default.
-RigConfig rig_of(const OnlineRunOptions& opts, const drivers::Source& source) {
-  if (!opts.rig_path.empty()) {
-    auto r = load_rig(opts.rig_path);
-    if (!r) throw BisectorError(r.error());
-    return *r;
-  }
-  if (auto r = source.rig()) return *r;
-  return default_rig();
-}
-
 /// The recognizer from the database (templates of the rig's object unless told otherwise);
 /// none without a database. Records what it was built from in `result`.
 std::optional<recognizer::OnlineRecognizer> recognizer_of(const OnlineRunOptions& opts, const RigConfig& rig,
@@ -81,7 +70,7 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
 
   OnlineRunResult result;
   result.source_description = source.describe();
-  const RigConfig rig = rig_of(opts, source);
+  const RigConfig rig = rig_for(opts.rig_path, source);
   for (const auto& a : source.stream_info().labels) result.truth.push_back({a.label, a.start, a.end});
 
   LiveOptions lo;

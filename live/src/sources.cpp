@@ -49,6 +49,16 @@ Result<std::unique_ptr<drivers::Source>> open_source(const std::string& spec) {
                spec, {}, {}};
 }
 
+RigConfig rig_for(const std::string& rig_path, const drivers::Source& source) {
+  if (!rig_path.empty()) {
+    auto r = load_rig(rig_path);
+    if (!r) throw BisectorError(r.error());
+    return *r;
+  }
+  if (auto r = source.rig()) return *r;
+  return default_rig();
+}
+
 std::string source_usage() {
   std::string s;
   for (const SourceKind& k : source_kinds()) s += std::string(k.usage) + "\n";

@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 #include "test_tmp.h"
 
@@ -17,8 +18,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-/// A session of `frames` frames of 16 sensors at 240 Hz, written to `path`; its sample count.
-size_t write_session(const std::string& path, int frames) {
+/// A session of `frames` frames of 16 sensors at 240 Hz with `rig`, written to `path`; its
+/// sample count.
+size_t write_session(const std::string& path, int frames, const RigConfig& rig = default_rig()) {
   replay::SessionMetadata md;
   md.sample_rate = 240.0;
   std::vector<SensorSample> samples;
@@ -31,7 +33,7 @@ size_t write_session(const std::string& path, int frames) {
       x.device_time = f / 240.0;
       samples.push_back(x);
     }
-  replay::SessionWriter w(path, md, default_rig());
+  replay::SessionWriter w(path, md, rig);
   w.write(samples);
   return samples.size();
 }
@@ -80,4 +82,20 @@ TEST_CASE("the source table is replay's row then every driver kind, each in --he
     CHECK(kinds[i + 1].open == drivers[i].open);
     CHECK(usage.find(drivers[i].usage) != std::string::npos);
   }
+}
+
+TEST_CASE("the rig of a run: the file given, else the source's own") {
+  const std::string path = std::string(BISECTOR_TEST_TMP) + "/sources_rig.bsn";
+  RigConfig short_rig = default_rig();
+  short_rig.bones[0].length *= 0.8;
+  write_session(path, 4, short_rig);
+  auto src = live::open_source("replay:" + path + "?factor=0");
+  REQUIRE(src.ok());
+  CHECK(live::rig_for("", **src).bones[0].length == Approx(short_rig.bones[0].length));
+  RigConfig tall = default_rig();
+  tall.bones[0].length *= 1.25;
+  const std::string rig_path = std::string(BISECTOR_TEST_TMP) + "/tall.toml";
+  std::ofstream(rig_path) << rig_to_toml(tall);
+  CHECK(live::rig_for(rig_path, **src).bones[0].length == Approx(tall.bones[0].length));
+  CHECK_THROWS_WITH(live::rig_for(rig_path + ".missing", **src), Catch::Contains("tall.toml.missing"));
 }

@@ -5,6 +5,7 @@
 
 #include <bisector/drivers/source.h>
 #include <bisector/result.h>
+#include <bisector/rig.h>
 
 #include <memory>
 #include <string>
@@ -29,5 +30,9 @@ Result<std::unique_ptr<drivers::Source>> open_source(const std::string& spec);
 
 /// The usage lines of every kind, one per line (for --help texts).
 std::string source_usage();
+
+/// The rig a run uses: `rig_path`'s if given, else the source's own (a replayed session's),
+/// else the default rig. Throws BisectorError if `rig_path` cannot be loaded.
+RigConfig rig_for(const std::string& rig_path, const drivers::Source& source);
 
 }  // namespace bisector::live
