@@ -1,5 +1,4 @@
 // Key-frame alignment against the stream, the online recognizer's events, and segment scoring.
-#include <bisector/pipeline/bounded_queue.h>
 #include <bisector/recognizer/online.h>
 #include <bisector/recognizer/online_eval.h>
 
@@ -10,7 +9,6 @@
 #include <cmath>
 #include <functional>
 #include <random>
-#include <thread>
 
 using namespace bisector;
 using namespace bisector::recognizer;
