@@ -5,7 +5,6 @@
 #include <bisector/live/run.h>
 #include <bisector/live/sinks.h>
 #include <bisector/recognizer/online_study.h>
-#include <bisector/replay/session.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -30,12 +29,6 @@ struct EvalOnlineArgs {
   bool explain = false;
   bool calibrate_by_subject = false;
 };
-
-std::string session_subject(const std::string& file) {
-  auto r = replay::SessionReader::open(file);
-  if (!r) throw BisectorError(r.error());
-  return (*r)->header().metadata.subject;
-}
 
 std::string grid_text(const std::vector<double>& grid) {
   std::string g;
@@ -190,7 +183,7 @@ void run_eval_online(const EvalOnlineArgs& a) {
     print_session(s, a.verbose);
     if (events) write_events(events, files[i], s);
     if (keep)
-      kept.push_back({files[i], session_subject(files[i]), s.result.object, std::move(s.result.features),
+      kept.push_back({files[i], s.result.subject, s.result.object, std::move(s.result.features),
                       s.result.truth});
   }
   total.finalise();

@@ -71,7 +71,9 @@ OnlineRunResult run_online(const OnlineRunOptions& opts) {
   OnlineRunResult result;
   result.source_description = source.describe();
   const RigConfig rig = rig_for(opts.rig_path, source);
-  for (const auto& a : source.stream_info().labels) result.truth.push_back({a.label, a.start, a.end});
+  const drivers::StreamInfo info = source.stream_info();
+  result.subject = info.subject;
+  for (const auto& a : info.labels) result.truth.push_back({a.label, a.start, a.end});
 
   LiveOptions lo;
   lo.cfg = opts.cfg;

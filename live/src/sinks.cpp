@@ -1,24 +1,17 @@
 // Console, JSON-lines and database sinks of the live pipeline.
 #include <bisector/live/sinks.h>
 
+#include <bisector/decimal.h>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <cmath>
-
 namespace bisector::live {
 
 namespace {
 using Json = nlohmann::ordered_json;
-
-/// To `decimals` places (times to 0.1 ms, scores to 1e-4): what a reader needs, without float
-/// noise. Divided by a power of ten, the double printed is the short decimal.
-double rounded(double x, int decimals) {
-  const double scale = std::pow(10.0, decimals);
-  return std::isfinite(x) ? std::round(x * scale) / scale : x;
-}
 
 std::string line(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
 }  // namespace

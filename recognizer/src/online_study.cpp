@@ -7,17 +7,30 @@
 
 namespace bisector::recognizer {
 
-const RecognizerSetup& SetupCache::get(const std::string& object) {
+const RecognizerSetup& SetupCache::base(const std::string& object) {
   auto it = by_object_.find(object);
   if (it != by_object_.end()) return it->second;
-  auto setup = load_recognizer(db_, cfg_, object);
+  PipelineConfig unscaled = cfg_;
+  unscaled.recognizer.threshold_scale = 1.0;
+  auto setup = load_recognizer(db_, unscaled, object);
   if (!setup) throw BisectorError(setup.error());
   return by_object_.emplace(object, std::move(setup).value()).first->second;
 }
 
-std::vector<InteractionEvent> rerun(const ReplayedSession& s, SetupCache& setups) {
-  const RecognizerSetup& setup = setups.get(s.object);
-  OnlineRecognizer rec(setup.templates, setup.thresholds, setups.cfg(), recognizer_options(setups.cfg()));
+std::map<std::string, double> SetupCache::thresholds(const std::string& object, std::optional<double> scale) {
+  std::map<std::string, double> out = base(object).thresholds;
+  for (auto& [label, v] : out) v *= scale.value_or(cfg_.recognizer.threshold_scale);
+  return out;
+}
+
+std::vector<InteractionEvent> rerun(const ReplayedSession& s, SetupCache& setups,
+                                    std::optional<RerunSettings> settings) {
+  const RerunSettings use =
+      settings.value_or(RerunSettings{setups.cfg().recognizer.threshold_scale, setups.cfg().recognizer.max_wait});
+  RecognizerOptions opts = recognizer_options(setups.cfg());
+  opts.max_wait = use.max_wait;
+  OnlineRecognizer rec(setups.base(s.object).templates, setups.thresholds(s.object, use.threshold_scale),
+                       setups.cfg(), opts);
   std::vector<InteractionEvent> out;
   for (const auto& f : s.features)
     for (auto& e : rec.push(f)) out.push_back(std::move(e));
@@ -31,19 +44,18 @@ std::vector<SweepRow> sweep(const std::vector<ReplayedSession>& sessions, const 
   if (penalties.empty()) penalties.push_back(cfg.recognizer.stretch_penalty);
   if (waits.empty()) waits.push_back(cfg.recognizer.max_wait);
   std::vector<SweepRow> rows;
-  for (double penalty : penalties)
+  for (double penalty : penalties) {
+    PipelineConfig c = cfg;
+    c.recognizer.stretch_penalty = penalty;  // enters the thresholds: a cache per penalty
+    SetupCache setups(db, c);
     for (double wait : waits)
       for (double scale : scales) {
-        PipelineConfig c = cfg;
-        c.recognizer.threshold_scale = scale;
-        c.recognizer.stretch_penalty = penalty;
-        c.recognizer.max_wait = wait;
-        SetupCache setups(db, c);
         SweepRow row{penalty, wait, scale, {}};
-        for (const auto& s : sessions) row.score.add(score_events(rerun(s, setups), s.truth));
+        for (const auto& s : sessions) row.score.add(score_events(rerun(s, setups, RerunSettings{scale, wait}), s.truth));
         row.score.finalise();
         rows.push_back(std::move(row));
       }
+  }
   return rows;
 }
 
@@ -57,12 +69,10 @@ Calibration calibrate_by_subject(const std::vector<ReplayedSession>& sessions, c
                         "names " + std::to_string(subjects.size()) + ")");
   // Each session's score at each scale, computed once.
   std::vector<std::vector<OnlineScore>> score(grid.size());
-  for (size_t g = 0; g < grid.size(); ++g) {
-    PipelineConfig c = cfg;
-    c.recognizer.threshold_scale = grid[g];
-    SetupCache setups(db, c);
-    for (const auto& s : sessions) score[g].push_back(score_events(rerun(s, setups), s.truth));
-  }
+  SetupCache setups(db, cfg);
+  for (size_t g = 0; g < grid.size(); ++g)
+    for (const auto& s : sessions)
+      score[g].push_back(score_events(rerun(s, setups, RerunSettings{grid[g], cfg.recognizer.max_wait}), s.truth));
   auto pooled = [&](size_t g, const std::function<bool(const ReplayedSession&)>& use) {
     OnlineScore t;
     for (size_t i = 0; i < sessions.size(); ++i)
@@ -93,7 +103,8 @@ std::vector<SegmentExplanation> explain(const std::vector<ReplayedSession>& sess
   // The stretch bounds the recognizer and its thresholds use.
   const AlignOptions align = recognizer_options(setups.cfg()).align;
   for (const auto& s : sessions) {
-    const RecognizerSetup& setup = setups.get(s.object);
+    const RecognizerSetup& setup = setups.base(s.object);
+    const std::map<std::string, double> thresholds = setups.thresholds(s.object);
     for (const auto& t : s.truth) {
       std::vector<pipeline::FrameFeature> inside;
       std::vector<double> times;
@@ -110,7 +121,7 @@ std::vector<SegmentExplanation> explain(const std::vector<ReplayedSession>& sess
       }
       SegmentExplanation e{s.file, t, inside.size(), {}};
       for (auto& [label, c] : best) {
-        if (auto th = setup.thresholds.find(label); th != setup.thresholds.end()) c.threshold = th->second;
+        if (auto th = thresholds.find(label); th != thresholds.end()) c.threshold = th->second;
         e.classes.push_back(c);
       }
       out.push_back(std::move(e));

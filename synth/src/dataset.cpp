@@ -1,5 +1,6 @@
 // The default dataset: the (object, class) assignment table, the clip specs drawn from a
 // seed, the parallel writer and the manifest.
+#include <bisector/decimal.h>
 #include <bisector/result.h>
 #include <bisector/synth/generator.h>
 
@@ -175,10 +176,6 @@ std::string manifest_tsv(const std::vector<ManifestRow>& rows) {
 std::string manifest_json(const std::vector<ManifestRow>& rows) {
   using Json = nlohmann::ordered_json;
   // Rounded as the TSV manifest is: the JSON says what the TSV says.
-  auto round_to = [](double x, int decimals) {
-    const double scale = std::pow(10.0, decimals);
-    return std::round(x * scale) / scale;
-  };
   Json clips = Json::array();
   for (const auto& r : rows) {
     const ClipSpec& c = r.spec;
@@ -189,23 +186,23 @@ std::string manifest_json(const std::vector<ManifestRow>& rows) {
     j["object"] = c.object;
     j["variant"] = c.variant;
     j["subject"] = c.subject.name;
-    j["height"] = round_to(c.subject.height, 3);
+    j["height"] = rounded(c.subject.height, 3);
     j["handedness"] = c.subject.left_handed ? "left" : "right";
-    j["build"] = round_to(c.subject.build, 3);
-    j["speed"] = round_to(c.speed, 3);
-    j["amplitude"] = round_to(c.amplitude, 3);
-    j["approach_deg"] = round_to(c.approach_deg, 1);
-    j["approach_dist"] = round_to(c.approach_dist, 3);
+    j["build"] = rounded(c.subject.build, 3);
+    j["speed"] = rounded(c.speed, 3);
+    j["amplitude"] = rounded(c.amplitude, 3);
+    j["approach_deg"] = rounded(c.approach_deg, 1);
+    j["approach_dist"] = rounded(c.approach_dist, 3);
     j["two_hands"] = c.two_hands;
     j["squat"] = c.squat;
     j["support"] = c.on_table ? "table" : "floor";
     j["seed"] = c.seed;
     j["rate"] = c.rate;
-    j["duration"] = round_to(r.duration, 4);
-    j["segment"] = {round_to(r.segment_start, 4), round_to(r.segment_end, 4)};
+    j["duration"] = rounded(r.duration, 4);
+    j["segment"] = {rounded(r.segment_start, 4), rounded(r.segment_end, 4)};
     j["samples"] = r.samples;
-    j["penetration_mm"] = round_to(1000 * r.max_penetration, 1);
-    j["grip_miss_mm"] = round_to(1000 * r.max_grip_miss, 1);
+    j["penetration_mm"] = rounded(1000 * r.max_penetration, 1);
+    j["grip_miss_mm"] = rounded(1000 * r.max_grip_miss, 1);
     j["plans"] = r.attempts;
     clips.push_back(std::move(j));
   }

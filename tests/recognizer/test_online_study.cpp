@@ -82,10 +82,17 @@ TEST_CASE("rerun recognises each true segment of kept features with the database
   CHECK(score.tp == 2);
   CHECK(score.fp == 0);
   CHECK(score.fn == 0);
-  // Loaded once per object: the same setup again.
-  CHECK(&setups.get("box") == &setups.get("box"));
+  // Loaded once per object: the same setup again, its thresholds at scale 1, scaled on demand.
+  CHECK(&setups.base("box") == &setups.base("box"));
+  const auto& base = setups.base("box").thresholds;
+  REQUIRE(!base.empty());
+  for (const auto& [label, v] : setups.thresholds("box", 0.5)) CHECK(v == Approx(0.5 * base.at(label)));
+  for (const auto& [label, v] : setups.thresholds("box"))
+    CHECK(v == Approx(study_config().recognizer.threshold_scale * base.at(label)));
+  // Settings in place of the configuration's: a scale near zero finds nothing.
+  CHECK(rerun(session("a.bsn", "s1"), setups, RerunSettings{1e-6, study_config().recognizer.max_wait}).empty());
   SetupCache none(test::fresh_sqlite("study_empty.db"), study_config());
-  CHECK_THROWS_WITH(none.get("box"), Catch::Contains("no clips"));
+  CHECK_THROWS_WITH(none.base("box"), Catch::Contains("no clips"));
 }
 
 TEST_CASE("a sweep scores every penalty, wait and scale, nested in that order") {

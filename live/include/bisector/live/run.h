@@ -43,6 +43,7 @@ struct OnlineRunResult {
   std::vector<recognizer::ProvisionalLabel> provisional;  ///< changes of the provisional label, in time order
   LiveCounters counters;
   std::vector<recognizer::TruthSegment> truth;  ///< the replayed session's annotations, if any
+  std::string subject;                          ///< the source's subject (a replayed session's), or empty
   std::map<std::string, double> thresholds;
   std::string threshold_origin;
   size_t templates = 0;

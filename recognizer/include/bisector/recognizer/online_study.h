@@ -27,12 +27,18 @@ struct ReplayedSession {
   std::vector<TruthSegment> truth;
 };
 
-/// The database's templates and thresholds under one configuration, loaded once per object.
+/// The database's templates and class thresholds under one configuration, loaded once per
+/// object. The thresholds are kept at scale 1: a threshold scale is applied per rerun, so a
+/// sweep over scales reads the database once.
 class SetupCache {
  public:
+  /// `cfg`'s threshold scale and max wait are the defaults of rerun() and thresholds().
   SetupCache(std::string db, PipelineConfig cfg) : db_(std::move(db)), cfg_(std::move(cfg)) {}
-  /// Throws BisectorError when the database has no usable templates.
-  const RecognizerSetup& get(const std::string& object);
+  /// The templates, with the thresholds at scale 1. Throws BisectorError when the database has
+  /// no usable templates.
+  const RecognizerSetup& base(const std::string& object);
+  /// The class thresholds at `scale` (the configuration's when not given).
+  std::map<std::string, double> thresholds(const std::string& object, std::optional<double> scale = {});
   const PipelineConfig& cfg() const { return cfg_; }
 
  private:
@@ -41,8 +47,17 @@ class SetupCache {
   std::map<std::string, RecognizerSetup> by_object_;
 };
 
-/// The online recognizer, under the cache's configuration, over the session's features.
-std::vector<InteractionEvent> rerun(const ReplayedSession& s, SetupCache& setups);
+/// What a rerun may change without reloading the templates or recomputing the thresholds
+/// (the stretch bounds and penalty enter the thresholds: they need a cache of their own).
+struct RerunSettings {
+  double threshold_scale = 0.0;
+  double max_wait = 0.0;
+};
+
+/// The online recognizer over the session's features, under the cache's configuration, or
+/// with `settings` in place of its threshold scale and max wait.
+std::vector<InteractionEvent> rerun(const ReplayedSession& s, SetupCache& setups,
+                                    std::optional<RerunSettings> settings = {});
 
 struct SweepRow {
   double stretch_penalty = 0.0, max_wait = 0.0, threshold_scale = 0.0;
