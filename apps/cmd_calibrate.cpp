@@ -3,10 +3,10 @@
 // with --object-pose, also each object sensor's offset to the object resting at that pose.
 #include <bisector/drivers/calibration.h>
 #include <bisector/live/sources.h>
+#include <bisector/text_file.h>
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 
 #include "commands.h"
@@ -90,9 +90,7 @@ void run_calibrate(const CalibrateArgs& o) {
   auto res = drivers::calibrate_rig(kept, rig, co);
   if (!res.ok()) throw BisectorError(res.error());
   print_calibration(*res, o);
-  std::ofstream out(o.out);
-  if (!out) throw BisectorError(Error{"cannot write", o.out, {}, {}});
-  out << rig_to_toml(res->rig);
+  if (auto st = write_text_file(o.out, rig_to_toml(res->rig)); !st) throw BisectorError(st.error());
   std::fprintf(stderr, "calibrate: wrote %s\n", o.out.c_str());
 }
 

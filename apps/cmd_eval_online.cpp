@@ -5,6 +5,7 @@
 #include <bisector/live/run.h>
 #include <bisector/live/sinks.h>
 #include <bisector/recognizer/online_study.h>
+#include <bisector/text_file.h>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -28,6 +29,7 @@ struct EvalOnlineArgs {
   bool verbose = false;
   bool explain = false;
   bool calibrate_by_subject = false;
+  std::string write_config;
 };
 
 std::string grid_text(const std::vector<double>& grid) {
@@ -44,6 +46,27 @@ void print_calibration(const recognizer::Calibration& c, const std::vector<doubl
                              s.held_out.tp, s.held_out.fp, s.held_out.fn);
   std::cout << fmt::format("held-out subjects pooled: precision {:.3f}  recall {:.3f}  F1 {:.3f}\n", c.pooled.precision,
                            c.pooled.recall, c.pooled.f1);
+  std::cout << fmt::format("over every subject: scale {:g}, precision {:.3f}  recall {:.3f}  F1 {:.3f}\n", c.scale_all,
+                           c.all.precision, c.all.recall, c.all.f1);
+}
+
+/// The calibration's scale into a pipeline config: `base` (the --config given, or none) with
+/// [recognizer] threshold_scale set, written whole or not at all.
+void write_calibrated_config(const std::string& path, const std::string& base, const recognizer::Calibration& c) {
+  std::string text;
+  if (!base.empty()) {
+    std::ifstream in(base, std::ios::binary);
+    if (!in) throw BisectorError(Error{"cannot open pipeline config", base, {}, {}});
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  auto out = with_config_value(text, base.empty() ? path : base, "recognizer", "threshold_scale", c.scale_all);
+  if (!out) throw BisectorError(out.error());
+  const std::string header = fmt::format(
+      "# bisector eval-online --calibrate-by-subject: [recognizer] threshold_scale {:g} has the best F1 ({:.3f}) over\n"
+      "# the sessions of {} subjects; chosen on the other subjects, the held-out F1 was {:.3f}.\n",
+      c.scale_all, c.all.f1, c.subjects.size(), c.pooled.f1);
+  if (auto st = write_text_file(path, header + *out); !st) throw BisectorError(st.error());
+  std::cout << fmt::format("wrote {} ([recognizer] threshold_scale = {:g}): use it with --config\n", path, c.scale_all);
 }
 
 void print_explanations(const std::vector<recognizer::SegmentExplanation>& ex) {
@@ -159,6 +182,8 @@ void run_eval_online(const EvalOnlineArgs& a) {
   if (a.threshold_scale > 0) cfg.recognizer.threshold_scale = a.threshold_scale;
   if (a.calibrate_by_subject && a.sweep.empty())
     throw BisectorError("--calibrate-by-subject needs the candidate scales as --sweep");
+  if (!a.write_config.empty() && !a.calibrate_by_subject)
+    throw BisectorError("--write-config writes the scale --calibrate-by-subject chooses: give both");
   const bool keep = !a.sweep.empty() || a.explain || a.calibrate_by_subject;
   recognizer::OnlineScore total;
   recognizer::EarlyScore early;
@@ -192,7 +217,11 @@ void run_eval_online(const EvalOnlineArgs& a) {
     recognizer::SetupCache setups(a.db, cfg);
     print_explanations(recognizer::explain(kept, setups));
   }
-  if (a.calibrate_by_subject) print_calibration(recognizer::calibrate_by_subject(kept, a.db, cfg, a.sweep), a.sweep);
+  if (a.calibrate_by_subject) {
+    const recognizer::Calibration c = recognizer::calibrate_by_subject(kept, a.db, cfg, a.sweep);
+    print_calibration(c, a.sweep);
+    if (!a.write_config.empty()) write_calibrated_config(a.write_config, a.config, c);
+  }
   if (!a.sweep.empty()) print_sweep(recognizer::sweep(kept, a.db, cfg, a.sweep, a.sweep_penalty, a.sweep_wait));
   if (!a.out.empty()) write_summary((fs::path(a.out) / "summary.json").string(), total, early, files.size());
 }
@@ -228,7 +257,12 @@ void register_eval_online(CLI::App& app) {
   cmd->add_flag("--calibrate-by-subject", a->calibrate_by_subject,
                 "Per-lab threshold calibration, scored on held-out subjects: for each subject (the "
                 "sessions' metadata), the --sweep scale with the best F1 on the other subjects' "
-                "sessions is applied to its own; prints the chosen scales and the pooled held-out F1");
+                "sessions is applied to its own; prints the chosen scales and the pooled held-out F1, "
+                "then the scale with the best F1 over every subject");
+  cmd->add_option("--write-config", a->write_config,
+                  "With --calibrate-by-subject: write a pipeline config (the --config given, if any, "
+                  "with its comments dropped) with [recognizer] threshold_scale set to the scale with "
+                  "the best F1 over every subject, for `bisector live --config`");
   cmd->add_flag("--explain", a->explain,
                 "For every true segment, the best aligned distance of each class's templates over "
                 "the stream's frames inside it (+-0.5 s), against the class threshold (why a "

@@ -6,11 +6,11 @@
 #include <bisector/replay/bvh_import.h>
 #include <bisector/replay/session.h>
 #include <bisector/synth/prop.h>
+#include <bisector/text_file.h>
 
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
-#include <fstream>
 #include <memory>
 
 #include "commands.h"
@@ -130,9 +130,7 @@ struct PropArgs {
 };
 
 void write_file(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (!f.flush()) throw BisectorError(Error{"cannot write", path, {}, {}});
+  if (auto st = write_text_file(path, text); !st) throw BisectorError(st.error());
 }
 
 void run_prop(PropArgs& a) {

@@ -151,6 +151,25 @@ Result<PipelineConfig> load_pipeline_config(const std::string& path) {
   return parse_pipeline_config(ss.str(), path);
 }
 
+Result<std::string> with_config_value(const std::string& toml_text, const std::string& source,
+                                      const std::string& table, const std::string& key, double value) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source);
+  } catch (const toml::parse_error& e) {
+    return config_detail::parse_error(e, source);
+  }
+  toml::node* section = root.get(table);
+  if (!section) section = root.insert(table, toml::table{}).first->second.as_table();
+  if (!section->is_table()) return Error{"'" + table + "' is not a table", source, {}, {}};
+  section->as_table()->insert_or_assign(key, value);
+  std::ostringstream out;
+  out << root << "\n";
+  auto check = parse_pipeline_config(out.str(), source);
+  if (!check) return check.error();
+  return out.str();
+}
+
 PipelineConfig default_pipeline_config() {
   auto r = load_pipeline_config(config_dir() + "/pipeline/default.toml");
   if (!r) throw BisectorError(r.error());

@@ -3,6 +3,7 @@
 
 #include <bisector/result.h>
 
+#include <algorithm>
 #include <functional>
 
 namespace bisector::recognizer {
@@ -80,20 +81,31 @@ Calibration calibrate_by_subject(const std::vector<ReplayedSession>& sessions, c
     t.finalise();
     return t;
   };
-  Calibration out;
-  for (const auto& [subject, n] : subjects) {
-    size_t best = 0;
+  // The grid's scale with the best F1 over the sessions `use` selects (ties: the smaller).
+  auto best_of = [&](const std::function<bool(const ReplayedSession&)>& use) {
+    std::vector<size_t> order(grid.size());
+    for (size_t g = 0; g < grid.size(); ++g) order[g] = g;
+    std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return grid[x] < grid[y]; });
+    size_t best = order[0];
     double best_f1 = -1.0;
-    for (size_t g = 0; g < grid.size(); ++g) {
-      const double f1 = pooled(g, [&](const ReplayedSession& s) { return s.subject != subject; }).f1;
+    for (size_t g : order) {
+      const double f1 = pooled(g, use).f1;
       if (f1 > best_f1 + 1e-12) best = g, best_f1 = f1;
     }
+    return std::make_pair(best, best_f1);
+  };
+  Calibration out;
+  for (const auto& [subject, n] : subjects) {
+    const auto [best, best_f1] = best_of([&](const ReplayedSession& s) { return s.subject != subject; });
     SubjectCalibration sc{subject, grid[best], best_f1,
                           pooled(best, [&](const ReplayedSession& s) { return s.subject == subject; })};
     out.pooled.add(sc.held_out);
     out.subjects.push_back(std::move(sc));
   }
   out.pooled.finalise();
+  const size_t all = best_of([](const ReplayedSession&) { return true; }).first;
+  out.scale_all = grid[all];
+  out.all = pooled(all, [](const ReplayedSession&) { return true; });
   return out;
 }
 

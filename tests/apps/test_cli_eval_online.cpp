@@ -2,11 +2,15 @@
 // continuous sessions of two subjects replayed through the live pipeline, and the studies on
 // their kept features (--sweep, --calibrate-by-subject, --explain), with summary.json and
 // events.jsonl as JSON. A whole-dataset check (labelled slow: the normal build runs it).
+#include <bisector/pipeline_config.h>
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <fstream>
+#include <cmath>
+#include <map>
 #include <regex>
 
 #include "cli_run.h"
@@ -44,14 +48,19 @@ TEST_CASE("bisector eval-online: a live replay per session, then the sweep, cali
   CHECK(r.code != 0);
   CHECK_THAT(r.out, Catch::Contains("--calibrate-by-subject needs the candidate scales as --sweep"));
 
-  r = run(base + " --sweep 0.7 2 --calibrate-by-subject --explain --out " + dir + "/out");
+  r = run(base + " --write-config " + dir + "/lab.toml");
+  CHECK(r.code != 0);
+  CHECK_THAT(r.out, Catch::Contains("--write-config writes the scale --calibrate-by-subject chooses"));
+
+  r = run(base + " --sweep 0.85 2 --calibrate-by-subject --explain --out " + dir + "/out --write-config " + dir +
+          "/lab.toml");
   INFO(r.out);
   REQUIRE(r.code == 0);
   const auto live = session_totals(r.out);
-  // The sweep re-runs the recognizer on the kept features: at the default scale (0.7) it finds
+  // The sweep re-runs the recognizer on the kept features: at the default scale (0.85) it finds
   // exactly what the live runs found.
   std::smatch m;
-  REQUIRE(std::regex_search(r.out, m, std::regex(R"(\n\s*[0-9.]+\s+[0-9.]+\s+0\.700\s+(\d+)\s+(\d+)\s+(\d+))")));
+  REQUIRE(std::regex_search(r.out, m, std::regex(R"(\n\s*[0-9.]+\s+[0-9.]+\s+0\.850\s+(\d+)\s+(\d+)\s+(\d+))")));
   CHECK(std::stoi(m[1]) == live[0]);
   CHECK(std::stoi(m[2]) == live[1]);
   CHECK(std::stoi(m[3]) == live[2]);
@@ -60,6 +69,20 @@ TEST_CASE("bisector eval-online: a live replay per session, then the sweep, cali
   CHECK(std::regex_search(r.out, std::regex(R"(\nC01\s+[0-9.]+ )")));
   CHECK(std::regex_search(r.out, std::regex(R"(\nC02\s+[0-9.]+ )")));
   CHECK_THAT(r.out, Catch::Contains("held-out subjects pooled"));
+  // The scale best over every subject, written to a config that loads with it.
+  REQUIRE(std::regex_search(r.out, m, std::regex(R"(over every subject: scale ([0-9.]+),)")));
+  const double chosen = std::stod(m[1]);
+  std::map<std::string, double> f1;  // the sweep's F1 per scale (printed to 3 decimals)
+  const std::regex row(R"(\n\s*[0-9.]+\s+[0-9.]+\s+(0\.850|2\.000)\s+\d+\s+\d+\s+\d+\s+[0-9.]+\s+[0-9.]+\s+([0-9.]+))");
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), row); it != std::sregex_iterator(); ++it)
+    f1[(*it)[1]] = std::stod((*it)[2]);
+  REQUIRE(f1.size() == 2);
+  if (std::abs(f1["2.000"] - f1["0.850"]) > 0.0015) CHECK(chosen == (f1["2.000"] > f1["0.850"] ? 2.0 : 0.85));
+  else CHECK((chosen == 0.85 || chosen == 2.0));
+  const auto lab = bisector::load_pipeline_config(dir + "/lab.toml");
+  REQUIRE(lab.ok());
+  CHECK(lab->recognizer.threshold_scale == chosen);
+  CHECK_THAT(slurp(dir + "/lab.toml"), Catch::StartsWith("# bisector eval-online --calibrate-by-subject"));
   // Explain: every true segment, with each class's distance against its threshold.
   CHECK_THAT(r.out, Catch::Contains("continuous_0.bsn:") && Catch::Contains("continuous_1.bsn:"));
   CHECK(std::regex_search(r.out, std::regex(R"(pick_up=[0-9.]+/)")));

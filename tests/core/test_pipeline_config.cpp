@@ -46,3 +46,33 @@ TEST_CASE("pipeline config errors name the key") {
   CHECK_FALSE(ok->ibs.cull);
   CHECK(ok->keyframes.threshold == 0.2);
 }
+
+TEST_CASE("with_config_value: one key set, the others kept, the result a valid config") {
+  auto fresh = with_config_value("", "lab.toml", "recognizer", "threshold_scale", 0.85);
+  REQUIRE(fresh.ok());
+  auto c = parse_pipeline_config(*fresh, "lab.toml");
+  REQUIRE(c.ok());
+  CHECK(c->recognizer.threshold_scale == 0.85);
+
+  auto kept = with_config_value("# a lab's config\n[live]\nfeature_rate = 12\n[recognizer]\nthreshold_scale = 0.7\nsettle = 0.5\n",
+                                "lab.toml", "recognizer", "threshold_scale", 1.2);
+  REQUIRE(kept.ok());
+  c = parse_pipeline_config(*kept, "lab.toml");
+  REQUIRE(c.ok());
+  CHECK(c->recognizer.threshold_scale == 1.2);
+  CHECK(c->recognizer.settle == 0.5);
+  CHECK(c->live.feature_rate == 12.0);
+
+  // What would not load is refused, named.
+  auto unknown = with_config_value("[recognizer]\nthreshold_scael = 1\n", "lab.toml", "recognizer", "threshold_scale", 1.0);
+  REQUIRE_FALSE(unknown.ok());
+  CHECK(unknown.error().message.find("threshold_scael") != std::string::npos);
+  auto range = with_config_value("", "lab.toml", "recognizer", "threshold_scale", -1.0);
+  REQUIRE_FALSE(range.ok());
+  CHECK(range.error().message.find("recognizer.threshold_scale") != std::string::npos);
+  auto not_table = with_config_value("recognizer = 3\n", "lab.toml", "recognizer", "threshold_scale", 1.0);
+  REQUIRE_FALSE(not_table.ok());
+  auto broken = with_config_value("[recognizer\n", "lab.toml", "recognizer", "threshold_scale", 1.0);
+  REQUIRE_FALSE(broken.ok());
+  CHECK(broken.error().where == "lab.toml");
+}

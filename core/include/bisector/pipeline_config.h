@@ -48,7 +48,7 @@ struct DtwConfig {
 };
 
 struct RecognizerConfig {
-  double threshold_scale = 0.7;    ///< multiplies each class's threshold from the database
+  double threshold_scale = 0.85;   ///< multiplies each class's threshold from the database (default.toml says why 0.85)
   double override_threshold = 0.0; ///< > 0: one threshold for every class, ignoring the database
   double min_duration = 0.3;       ///< s, shorter matches are not emitted
   double min_stretch = 0.5;        ///< stream gap / clip gap between key-frames, at least
@@ -81,6 +81,12 @@ struct PipelineConfig {
 /// Parses a pipeline config; unknown keys and out-of-range values are errors naming the key.
 Result<PipelineConfig> parse_pipeline_config(const std::string& toml_text, const std::string& source);
 Result<PipelineConfig> load_pipeline_config(const std::string& path);
+/// `toml_text` (a pipeline config; empty: none) with `[table] key = value` set, as TOML text,
+/// checked to parse as a pipeline config (an unknown key or a value out of range is an error
+/// naming it). The other keys are kept, their comments are not. A calibration's result goes to
+/// a config this way (`bisector eval-online --calibrate-by-subject --write-config`).
+Result<std::string> with_config_value(const std::string& toml_text, const std::string& source,
+                                      const std::string& table, const std::string& key, double value);
 /// The bundled config/pipeline/default.toml (throws BisectorError if broken).
 PipelineConfig default_pipeline_config();
 

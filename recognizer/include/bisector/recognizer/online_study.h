@@ -80,6 +80,10 @@ struct SubjectCalibration {
 struct Calibration {
   std::vector<SubjectCalibration> subjects;  ///< by subject name
   OnlineScore pooled;                        ///< the held-out scores pooled, finalised
+  /// The grid's scale with the best F1 over every subject's sessions (ties: the smaller): what
+  /// a lab puts in its config; `pooled` estimates how well it carries to a new subject.
+  double scale_all = 0.0;
+  OnlineScore all;  ///< every session at scale_all, finalised
 };
 
 /// Per-lab threshold calibration, measured honestly: for each subject the threshold scale of
