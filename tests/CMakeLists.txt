@@ -9,7 +9,9 @@ target_compile_definitions(bisector_catch_main PRIVATE BISECTOR_TEST_TMP_BASE="$
 # Whole-dataset checks: built as their folder's second executable, labelled slow, run in the
 # normal build and left out of the sanitizer pass (-LE slow).
 set(BISECTOR_SLOW_TESTS test_synth test_continuous_replay test_cli_eval_online)
-set(BISECTOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data")
+# The shared real captures (../shared/data beside the source tree); tests that need them say they
+# are skipped without them. -DBISECTOR_SHARED_DATA=/nonexistent checks that on any machine.
+set(BISECTOR_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "The shared data folder (real captures) the tests may use")
 # bisector_add_tests(TARGET LABEL FOLDER SOURCES...): one executable, each of its TEST_CASEs
 # registered with ctest as FOLDER/<name> and run as its own process.
 function(bisector_add_tests tgt label folder)
