@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include <bisector/live/run.h>
+#include <bisector/rig.h>
 #include <bisector/live/sinks.h>
 #include <bisector/recognizer/online_study.h>
 #include <bisector/text_file.h>
@@ -50,16 +51,15 @@ void print_calibration(const recognizer::Calibration& c, const std::vector<doubl
                            c.all.precision, c.all.recall, c.all.f1);
 }
 
-/// The calibration's scale into a pipeline config: `base` (the --config given, or none) with
-/// [recognizer] threshold_scale set, written whole or not at all.
-void write_calibrated_config(const std::string& path, const std::string& base, const recognizer::Calibration& c) {
-  std::string text;
-  if (!base.empty()) {
-    std::ifstream in(base, std::ios::binary);
-    if (!in) throw BisectorError(Error{"cannot open pipeline config", base, {}, {}});
-    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
-  auto out = with_config_value(text, base.empty() ? path : base, "recognizer", "threshold_scale", c.scale_all);
+/// The calibration's scale into a pipeline config: the --config given (else the bundled
+/// default, so the file is complete) with [recognizer] threshold_scale set, written whole or
+/// not at all.
+void write_calibrated_config(const std::string& path, const std::string& config, const recognizer::Calibration& c) {
+  const std::string base = config.empty() ? config_dir() + "/pipeline/default.toml" : config;
+  std::ifstream in(base, std::ios::binary);
+  if (!in) throw BisectorError(Error{"cannot open pipeline config", base, {}, {}});
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  auto out = with_config_value(text, base, "recognizer", "threshold_scale", c.scale_all);
   if (!out) throw BisectorError(out.error());
   const std::string header = fmt::format(
       "# bisector eval-online --calibrate-by-subject: [recognizer] threshold_scale {:g} has the best F1 ({:.3f}) over\n"
@@ -260,8 +260,8 @@ void register_eval_online(CLI::App& app) {
                 "sessions is applied to its own; prints the chosen scales and the pooled held-out F1, "
                 "then the scale with the best F1 over every subject");
   cmd->add_option("--write-config", a->write_config,
-                  "With --calibrate-by-subject: write a pipeline config (the --config given, if any, "
-                  "with its comments dropped) with [recognizer] threshold_scale set to the scale with "
+                  "With --calibrate-by-subject: write a pipeline config (the --config given, else the "
+                  "bundled default; its comments dropped) with [recognizer] threshold_scale set to the scale with "
                   "the best F1 over every subject, for `bisector live --config`");
   cmd->add_flag("--explain", a->explain,
                 "For every true segment, the best aligned distance of each class's templates over "

@@ -82,6 +82,12 @@ TEST_CASE("bisector eval-online: a live replay per session, then the sweep, cali
   const auto lab = bisector::load_pipeline_config(dir + "/lab.toml");
   REQUIRE(lab.ok());
   CHECK(lab->recognizer.threshold_scale == chosen);
+  // The bundled default's other values are in it (the file is complete, not a fragment).
+  const bisector::PipelineConfig def = bisector::default_pipeline_config();
+  CHECK(lab->ibs.shell_radius_factor == def.ibs.shell_radius_factor);
+  CHECK(lab->keyframes.threshold == def.keyframes.threshold);
+  CHECK(lab->recognizer.stretch_penalty == def.recognizer.stretch_penalty);
+  CHECK_THAT(slurp(dir + "/lab.toml"), Catch::Contains("shell_radius_factor"));
   CHECK_THAT(slurp(dir + "/lab.toml"), Catch::StartsWith("# bisector eval-online --calibrate-by-subject"));
   // Explain: every true segment, with each class's distance against its threshold.
   CHECK_THAT(r.out, Catch::Contains("continuous_0.bsn:") && Catch::Contains("continuous_1.bsn:"));
